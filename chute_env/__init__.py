@@ -1,0 +1,3 @@
+"""chute-env: a guided round cargo parachute (G-12/A-22 with PMA risers) for simulation and RL."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,328 @@
+"""The controlled 6-DoF model, compiled: Kirchhoff equations with apparent masses (Eqs. 2-7, 16-24 of
+Dobrokhodov et al. 2003) in Fossen's form, and the fixed-step RK4 that advances it.
+
+Equations (frames in :mod:`chute_env.frames`; nu = [v_b, omega_b] of the body origin O):
+
+    (M_RB + A) nu_dot = tau - C_RB(nu) nu - C_A(nu_r) nu_r + A [dvw_b/dt; 0]
+
+with nu_r = [v_b - v_w_b, omega_b] and v_w_b = R_ub^T w_u (Eq. 20). The fluid terms act on the air-relative
+velocity (Fossen's nu_r), so a steady uniform wind carries the system along without changing its motion
+relative to the air; dvw_b/dt = -omega x v_w_b is the rate of change of a wind that is fixed in {u}.
+In still air this is term by term the paper's Eqs. 4-5 (tested), including the Munk moment
+(alpha33 - alpha11) v w that Henn's form lacks (Lester 1962).
+
+Neglected, on purpose: the time derivative of A as rho changes along the descent (dA/dt nu is about
+1e-3 /s x A v, below 0.1 % of the weight); the air's own acceleration R^T dw_u/dt along the path (shear times
+descent rate, gust rates; Froude-Krylov-like); buoyancy of the canopy air; payload aerodynamics
+(assumption 4 of the paper). The tensors do not change with riser state (the paper's assumption).
+
+tau holds gravity and the component weight moments (Eq. 16; their sum is r_G x m g), the canopy force of
+Eq. 21 and the riser force of Eq. 24 acting at the centre of pressure P_CP = [0, 0, z_p], the canopy moment of
+Eq. 22 with Eq. 26's scaling, and the yaw moment of Eq. 23:
+    N = 2 q S0 R0 C_n^asym(l) - (I_zz + alpha66) r / T_r.
+We read the paper's "C_n^r = 2 s" as T_r, the e-folding time of the yaw rate. A literal coefficient
+(2 q S0 R0 * 2 s * r) would damp the small yaw inertia (about 1,700 kg m^2) with a 3 ms time constant,
+far stiffer than any observed yaw motion and than the integration step.
+
+The riser force (Eq. 24, Fig. 12) is F_r = -kappa C_D(0) q S0 sum_k l_k e_k: each vented riser adds a
+horizontal push away from itself, so two adjacent vented risers drive sqrt(2) harder than one. kappa is
+``ControlParams.drive_ratio``, the steady ratio of horizontal air-relative speed to descent rate (the force
+balances the horizontal component of the drag, C_D q S0 v_h / V).
+
+Parameters reach the kernel packed in a float array (indices below); environment per drop likewise.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from chute_env.actuators import pressure_after, relative_length
+from chute_env.aerodynamics import cd_identified, cm_star, flow_angles, yaw_asymmetry_coefficient
+from chute_env.apparent_mass import apparent_mass_terms
+from chute_env.atmosphere import air_density
+from chute_env.mass_properties import compute_mass_properties
+from chute_env.params import SystemParams
+from chute_env.turbulence import dryden_step
+from chute_env.wind import mean_wind_at
+
+G_EARTH = 9.80665
+
+# State x (13): p_u[0:3] (m, ENU, of O), q_nb[3:7] (w, x, y, z), v_b[7:10] (m/s), omega_b[10:13] (rad/s)
+NX = 13
+# Recorded per substep: state (13), relative riser lengths (4), wind at O incl. gust (3, ENU m/s)
+NREC = 20
+
+# System parameter vector
+(P_M, P_K, P_IXX, P_IYY, P_IZZ, P_A11, P_A33, P_A44, P_A15, P_A66, P_S0, P_R0, P_ZCP, P_ZBOT, P_CD0, P_CDDROP,
+ P_CMSLOPE, P_KCD0, P_KCDA, P_KCM, P_DRIVE, P_YAWPEAK, P_YAWTAU, P_RISERAZ, P_TAUPMA, P_G, P_AERO) = range(27)
+NP = 27
+# Environment vector
+E_ZGROUND, E_DT, E_ATM, E_SEVERITY, E_WZ0, E_WDZ = range(6)
+NE = 6
+
+# Status codes
+FLYING, LANDED, NONFINITE, DIVERGED = 0, 1, 2, 3
+MAX_SPEED = 300.0  # m/s, |v_b| beyond this is a divergence
+MAX_RATE = 50.0  # rad/s
+
+
+def pack_system(params: SystemParams, *, gravity: bool = True, aerodynamics: bool = True) -> np.ndarray:
+    """The kernel's parameter vector for a system; apparent masses per unit density (rho = 1 kg/m^3)."""
+    mp = compute_mass_properties(params)
+    am = apparent_mass_terms(params.geometry, params.apparent, rho=1.0)
+    a, c = params.aero, params.control
+    sp = np.zeros(NP)
+    sp[P_M], sp[P_K] = mp.mass_kg, mp.first_moment_kg_m
+    sp[P_IXX], sp[P_IYY], sp[P_IZZ] = mp.i_xx, mp.i_yy, mp.i_zz
+    sp[P_A11], sp[P_A33], sp[P_A44] = am["alpha11"], am["alpha33"], am["alpha44"]
+    sp[P_A15], sp[P_A66] = am["alpha15"], am["alpha66"]
+    sp[P_S0], sp[P_R0] = mp.reference_area_m2, params.geometry.canopy_radius_uninflated_m
+    sp[P_ZCP], sp[P_ZBOT] = mp.z_cp_m, mp.z_payload_bottom_m
+    sp[P_CD0], sp[P_CDDROP], sp[P_CMSLOPE] = a.cd0_bar, a.cd_alpha_drop, a.cm_slope_per_rad
+    sp[P_KCD0], sp[P_KCDA], sp[P_KCM] = a.k_cd0, a.k_cda, a.k_cm
+    sp[P_DRIVE], sp[P_YAWPEAK], sp[P_YAWTAU] = c.drive_ratio, c.yaw_moment_peak, c.yaw_damping_time_s
+    sp[P_RISERAZ], sp[P_TAUPMA] = math.radians(c.riser_azimuth_deg), c.transition_time_s
+    sp[P_G] = G_EARTH if gravity else 0.0
+    sp[P_AERO] = 1.0 if aerodynamics else 0.0
+    if a.k_cd0 * a.cd0_bar - a.k_cda * a.cd0_bar * a.cd_alpha_drop <= 0.0:
+        raise ValueError("aero: k_cd0, k_cda and cd_alpha_drop make C_D(90 deg) <= 0; Eq. 25 needs C_D > 0")
+    return sp
+
+
+@njit(cache=True, inline="always")
+def _r_ub(q: np.ndarray, r: np.ndarray) -> None:
+    """R_ub of q_nb into r (3x3): rows of R_nb permuted to ENU (frames.quat_to_r_ub, allocation-free)."""
+    n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
+    s = 2.0 / n2
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    r[1, 0] = 1.0 - s * (y * y + z * z)
+    r[1, 1] = s * (x * y - w * z)
+    r[1, 2] = s * (x * z + w * y)
+    r[0, 0] = s * (x * y + w * z)
+    r[0, 1] = 1.0 - s * (x * x + z * z)
+    r[0, 2] = s * (y * z - w * x)
+    r[2, 0] = -s * (x * z - w * y)
+    r[2, 1] = -s * (y * z + w * x)
+    r[2, 2] = -(1.0 - s * (x * x + y * y))
+
+
+@njit(cache=True)
+def state_derivative(x, lbar, gust_u, sp, env, wtab, r, out) -> None:
+    """dx/dt of the 13-state model into ``out``; ``r`` is 3x3 scratch for R_ub. See the module docstring."""
+    _r_ub(x[3:7], r)
+    rho = air_density(x[2], env[E_DT], int(env[E_ATM]))
+    wx, wy = mean_wind_at(x[2], env[E_WZ0], env[E_WDZ], wtab)
+    wu0, wu1, wu2 = wx + gust_u[0], wy + gust_u[1], gust_u[2]
+    # Wind in {b} (Eq. 20): v_w_b = R_ub^T w_u
+    vw0 = r[0, 0] * wu0 + r[1, 0] * wu1 + r[2, 0] * wu2
+    vw1 = r[0, 1] * wu0 + r[1, 1] * wu1 + r[2, 1] * wu2
+    vw2 = r[0, 2] * wu0 + r[1, 2] * wu1 + r[2, 2] * wu2
+    u, v, w = x[7], x[8], x[9]
+    p, q, rr = x[10], x[11], x[12]
+    ur, vr, wr = u - vw0, v - vw1, w - vw2
+
+    m, k = sp[P_M], sp[P_K]
+    a11, a33, a44 = rho * sp[P_A11], rho * sp[P_A33], rho * sp[P_A44]
+    a15, a66 = rho * sp[P_A15], rho * sp[P_A66]
+    ixx, iyy, izz = sp[P_IXX], sp[P_IYY], sp[P_IZZ]
+
+    # Momenta P = M11 v + M12 w and H = M21 v + M22 w, rigid body on nu, fluid on nu_r (Eq. 11 structure).
+    prb0, prb1, prb2 = m * u + k * q, m * v - k * p, m * w
+    hrb0, hrb1, hrb2 = -k * v + ixx * p, k * u + iyy * q, izz * rr
+    pa0, pa1, pa2 = a11 * ur + a15 * q, a11 * vr - a15 * p, a33 * wr
+    ha0, ha1, ha2 = -a15 * vr + a44 * p, a15 * ur + a44 * q, a66 * rr
+    pt0, pt1, pt2 = prb0 + pa0, prb1 + pa1, prb2 + pa2
+    ht0, ht1, ht2 = hrb0 + ha0, hrb1 + ha1, hrb2 + ha2
+    # C(nu) nu = [w x P ; w x H + v x P] for each part, with its own velocity.
+    f0 = -(q * pt2 - rr * pt1)
+    f1 = -(rr * pt0 - p * pt2)
+    f2 = -(p * pt1 - q * pt0)
+    m0 = -(q * ht2 - rr * ht1) - (v * prb2 - w * prb1) - (vr * pa2 - wr * pa1)
+    m1 = -(rr * ht0 - p * ht2) - (w * prb0 - u * prb2) - (wr * pa0 - ur * pa2)
+    m2 = -(p * ht1 - q * ht0) - (u * prb1 - v * prb0) - (ur * pa1 - vr * pa0)
+    # A [dvw_b/dt; 0] with dvw_b/dt = -omega x v_w_b
+    d0 = -(q * vw2 - rr * vw1)
+    d1 = -(rr * vw0 - p * vw2)
+    d2 = -(p * vw1 - q * vw0)
+    f0 += a11 * d0
+    f1 += a11 * d1
+    f2 += a33 * d2
+    m0 += -a15 * d1
+    m1 += a15 * d0
+
+    # Gravity (Eq. 16): m g_b at the c.g.; sum of the component weight moments = [0, 0, K] x g_b.
+    g = sp[P_G]
+    gb0, gb1, gb2 = -g * r[2, 0], -g * r[2, 1], -g * r[2, 2]
+    f0 += m * gb0
+    f1 += m * gb1
+    f2 += m * gb2
+    m0 += -k * gb1
+    m1 += k * gb0
+
+    if sp[P_AERO] != 0.0:
+        speed = math.sqrt(ur * ur + vr * vr + wr * wr)
+        if speed > 1e-9:
+            qs = 0.5 * rho * speed * speed * sp[P_S0]
+            alpha_sp, alpha, beta = flow_angles(ur, vr, wr)
+            cd = cd_identified(alpha_sp, sp[P_CD0], sp[P_CDDROP], sp[P_KCD0], sp[P_KCDA])
+            # Eq. 21 (drag opposes the air-relative velocity) + Eq. 24, both at P_CP.
+            fa0 = -cd * qs * ur / speed
+            fa1 = -cd * qs * vr / speed
+            fa2 = -cd * qs * wr / speed
+            push = -sp[P_DRIVE] * sp[P_KCD0] * sp[P_CD0] * qs
+            for kk in range(4):
+                az = sp[P_RISERAZ] + 0.5 * math.pi * kk
+                fa0 += push * lbar[kk] * math.cos(az)
+                fa1 += push * lbar[kk] * math.sin(az)
+            zcp = sp[P_ZCP]
+            f0 += fa0
+            f1 += fa1
+            f2 += fa2
+            m0 += -zcp * fa1
+            m1 += zcp * fa0
+            # Eq. 22 with Eq. 26 and Eq. 23 (signs: aerodynamics module docstring).
+            arm = 2.0 * qs * sp[P_R0]
+            m0 += -arm * sp[P_KCM] * cm_star(beta, sp[P_CMSLOPE])
+            m1 += arm * sp[P_KCM] * cm_star(alpha, sp[P_CMSLOPE])
+            m2 += arm * yaw_asymmetry_coefficient(lbar, sp[P_YAWPEAK])
+        m2 += -(izz + a66) * rr / sp[P_YAWTAU]
+
+    # Solve (M_RB + A) nu_dot = tau: (u, q), (v, p) pairs, w and r decouple.
+    mt, mt3 = m + a11, m + a33
+    kt = k + a15
+    ixt, iyt, izt = ixx + a44, iyy + a44, izz + a66
+    det_uq = mt * iyt - kt * kt
+    det_vp = mt * ixt - kt * kt
+    out[7] = (iyt * f0 - kt * m1) / det_uq
+    out[11] = (mt * m1 - kt * f0) / det_uq
+    out[8] = (ixt * f1 + kt * m0) / det_vp
+    out[10] = (mt * m0 + kt * f1) / det_vp
+    out[9] = f2 / mt3
+    out[12] = m2 / izt
+    # Kinematics: Eq. 9 with the quaternion (q_dot = 1/2 q (x) [0, omega_b]).
+    for i in range(3):
+        out[i] = r[i, 0] * u + r[i, 1] * v + r[i, 2] * w
+    qw, qx, qy, qz = x[3], x[4], x[5], x[6]
+    out[3] = 0.5 * (-qx * p - qy * q - qz * rr)
+    out[4] = 0.5 * (qw * p + qy * rr - qz * q)
+    out[5] = 0.5 * (qw * q - qx * rr + qz * p)
+    out[6] = 0.5 * (qw * rr + qx * q - qy * p)
+
+
+@njit(cache=True)
+def rk4_step(x, l0, l1, l2, gust_u, sp, env, wtab, h, work, r) -> None:
+    """One classical RK4 step of size h (s) in place; riser lengths l0, l1, l2 at t, t + h/2, t + h.
+
+    work: scratch (5, 13). The gust is held over the step. The quaternion is renormalised after the step.
+    """
+    k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
+    state_derivative(x, l0, gust_u, sp, env, wtab, r, k1)
+    for i in range(NX):
+        xt[i] = x[i] + 0.5 * h * k1[i]
+    state_derivative(xt, l1, gust_u, sp, env, wtab, r, k2)
+    for i in range(NX):
+        xt[i] = x[i] + 0.5 * h * k2[i]
+    state_derivative(xt, l1, gust_u, sp, env, wtab, r, k3)
+    for i in range(NX):
+        xt[i] = x[i] + h * k3[i]
+    state_derivative(xt, l2, gust_u, sp, env, wtab, r, k4)
+    for i in range(NX):
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    n = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
+    for i in range(3, 7):
+        x[i] /= n
+
+
+@njit(cache=True, inline="always")
+def payload_bottom_height(x, zbot: float, z_ground: float) -> float:
+    """Height (m) of the container's lowest point above the ground: z_u + R_ub[2, 2] z_bot - z_ground."""
+    r22 = -(1.0 - 2.0 * (x[4] * x[4] + x[5] * x[5]) / (x[3] ** 2 + x[4] ** 2 + x[5] ** 2 + x[6] ** 2))
+    return x[2] + r22 * zbot - z_ground
+
+
+@njit(cache=True)
+def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub, rec, nrec) -> None:
+    """Advance drop i by nsub RK4 steps of h (s): turbulence, PMA pressures, ground contact, divergence."""
+    x = X[i]
+    sp, env, wtab = SP[i], ENV[i], WTAB[i]
+    work = np.empty((5, NX))
+    r = np.empty((3, 3))
+    x_prev = np.empty(NX)
+    gust = np.zeros(3)
+    l0, l1, l2 = np.empty(4), np.empty(4), np.empty(4)
+    severity = int(env[E_SEVERITY])
+    tau = sp[P_TAUPMA]
+    nrec[i] = 0
+    for s in range(nsub):
+        if severity >= 0:
+            _r_ub(x[3:7], r)
+            wx, wy = mean_wind_at(x[2], env[E_WZ0], env[E_WDZ], wtab)
+            vu0 = r[0, 0] * x[7] + r[0, 1] * x[8] + r[0, 2] * x[9] - wx
+            vu1 = r[1, 0] * x[7] + r[1, 1] * x[8] + r[1, 2] * x[9] - wy
+            vu2 = r[2, 0] * x[7] + r[2, 1] * x[8] + r[2, 2] * x[9]
+            airspeed = math.sqrt(vu0 * vu0 + vu1 * vu1 + vu2 * vu2)
+            heading = math.atan2(wx, wy) if wx * wx + wy * wy > 1e-6 else 0.0
+            dryden_step(TURB[i], noise[i, s], x[2] - env[E_ZGROUND], airspeed, severity, h, heading, gust)
+        for kk in range(4):
+            pk = P[i, kk]
+            l0[kk] = relative_length(pk)
+            l1[kk] = relative_length(pressure_after(pk, target[i, kk], 0.5 * h, tau))
+            P[i, kk] = pressure_after(pk, target[i, kk], h, tau)
+            l2[kk] = relative_length(P[i, kk])
+        x_prev[:] = x
+        hb0 = payload_bottom_height(x, sp[P_ZBOT], env[E_ZGROUND])
+        rk4_step(x, l0, l1, l2, gust, sp, env, wtab, h, work, r)
+        finite = True
+        for j in range(NX):
+            if not math.isfinite(x[j]):
+                finite = False
+        if not finite:
+            status[i] = NONFINITE
+            return
+        if (x[7] ** 2 + x[8] ** 2 + x[9] ** 2 > MAX_SPEED**2
+                or x[10] ** 2 + x[11] ** 2 + x[12] ** 2 > MAX_RATE**2):
+            status[i] = DIVERGED
+            return
+        hb1 = payload_bottom_height(x, sp[P_ZBOT], env[E_ZGROUND])
+        landed = hb1 <= 0.0
+        dt_step = h
+        if landed:
+            frac = hb0 / (hb0 - hb1) if hb0 > hb1 else 1.0
+            frac = min(1.0, max(0.0, frac))
+            for j in range(NX):
+                x[j] = x_prev[j] + frac * (x[j] - x_prev[j])
+            for kk in range(4):
+                l2[kk] = l0[kk] + frac * (l2[kk] - l0[kk])
+            dt_step = frac * h
+        t[i] += dt_step
+        if rec.shape[1] > 0:
+            n = nrec[i]
+            rec[i, n, :NX] = x
+            rec[i, n, NX:NX + 4] = l2
+            wx, wy = mean_wind_at(x[2], env[E_WZ0], env[E_WDZ], wtab)
+            rec[i, n, NX + 4] = wx + gust[0]
+            rec[i, n, NX + 5] = wy + gust[1]
+            rec[i, n, NX + 6] = gust[2]
+            nrec[i] = n + 1
+        if landed:
+            status[i] = LANDED
+            return
+
+
+@njit(cache=True, parallel=True)
+def advance_batch(X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub, rec, nrec) -> None:
+    """advance_one for every flying drop, in parallel threads (one compiled kernel for any batch size)."""
+    for i in prange(X.shape[0]):
+        if status[i] == FLYING:
+            advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub, rec, nrec)
+
+
+@njit(cache=True)
+def advance_serial(X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub, rec, nrec) -> None:
+    """The same as advance_batch on one thread (lower overhead for a single drop)."""
+    for i in range(X.shape[0]):
+        if status[i] == FLYING:
+            advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub, rec, nrec)

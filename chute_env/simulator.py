@@ -1,0 +1,253 @@
+"""Batched drop simulation: decision intervals over fixed-step RK4 substeps of the compiled dynamics.
+
+A :class:`Simulator` holds N drops (N = 1 for a single run) in flat arrays and advances all of them with one
+call of :func:`chute_env.dynamics.advance_batch` per decision interval. Each drop has its own system, wind,
+atmosphere, turbulence generator and riser commands; the same seed gives the same drop whether it runs alone
+or inside a batch (tested).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from chute_env import dynamics as dyn
+from chute_env.actuators import ACTION_PRESSURE, check_actions, relative_length
+from chute_env.atmosphere import ATMOSPHERE_MODELS, air_density
+from chute_env.frames import euler_to_quat, quat_to_euler, r_ub_batch
+from chute_env.mass_properties import compute_mass_properties
+from chute_env.params import SystemParams
+from chute_env.turbulence import N_TURB_NOISE, N_TURB_STATE, SEVERITY, stationary_state
+from chute_env.wind import WindProfile
+
+
+class SimulationError(RuntimeError):
+    """The integration produced a non-finite or diverging state; the message names the drop, step and state."""
+
+
+@dataclass
+class DropSetup:
+    """Everything that defines one drop from full inflation (SI, ENU {u}).
+
+    release_u: position of the body origin O at release (m, x east, y north from the target, z MSL).
+    velocity_u: initial inertial velocity of O (m/s); None = the wind at release plus the steady descent rate.
+    """
+
+    system: SystemParams
+    wind: WindProfile
+    release_u: np.ndarray
+    z_ground_msl: float = 0.0
+    heading_rad: float = 0.0
+    roll_rad: float = 0.0
+    pitch_rad: float = 0.0
+    velocity_u: np.ndarray | None = None
+    omega_b: np.ndarray | None = None
+    temperature_offset_k: float = 0.0
+    atmosphere: str = "isa"
+    turbulence: str = "none"
+    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
+    gravity: bool = True
+    aerodynamics: bool = True
+
+    def __post_init__(self) -> None:
+        if self.atmosphere not in ATMOSPHERE_MODELS:
+            raise ValueError(f"atmosphere {self.atmosphere!r}: allowed {sorted(ATMOSPHERE_MODELS)}")
+        if self.turbulence not in SEVERITY:
+            raise ValueError(f"turbulence {self.turbulence!r}: allowed {sorted(SEVERITY)}")
+        self.release_u = np.asarray(self.release_u, dtype=float)
+        if self.release_u.shape != (3,) or not np.all(np.isfinite(self.release_u)):
+            raise ValueError(f"release_u {self.release_u!r}: need three finite coordinates (m)")
+        if self.release_u[2] <= self.z_ground_msl:
+            raise ValueError(
+                f"release altitude {self.release_u[2]} m MSL is not above the ground {self.z_ground_msl} m MSL")
+
+
+def steady_descent_rate(system: SystemParams, rho: float) -> float:
+    """Vertical speed (m/s) where drag C_D(0) q S0 equals the weight: sqrt(2 m g / (rho C_D(0) S0))."""
+    mp = compute_mass_properties(system)
+    cd0 = system.aero.k_cd0 * system.aero.cd0_bar
+    return math.sqrt(2.0 * mp.mass_kg * dyn.G_EARTH / (rho * cd0 * mp.reference_area_m2))
+
+
+def initial_state(setup: DropSetup) -> np.ndarray:
+    """The 13-state x at release for a setup."""
+    q = euler_to_quat(setup.roll_rad, setup.pitch_rad, setup.heading_rad)
+    r_ub = r_ub_batch(q[None])[0]
+    if setup.velocity_u is None:
+        rho = air_density(setup.release_u[2], setup.temperature_offset_k, ATMOSPHERE_MODELS[setup.atmosphere])
+        v_u = setup.wind(setup.release_u[2]) + np.array([0.0, 0.0, -steady_descent_rate(setup.system, rho)])
+    else:
+        v_u = np.asarray(setup.velocity_u, dtype=float)
+    omega = np.zeros(3) if setup.omega_b is None else np.asarray(setup.omega_b, dtype=float)
+    return np.concatenate([setup.release_u, q, r_ub.T @ v_u, omega])
+
+
+class Simulator:
+    """N drops advanced together; decision interval ``decision_dt`` (s) over RK4 substeps of ``physics_dt``.
+
+    Args:
+        physics_dt: RK4 step (s), default 0.05.
+        decision_dt: interval between riser commands (s), default 1.0; a whole multiple of physics_dt.
+        record: keep every substep's state for logs (off for training and benchmarks).
+        max_time_s: a drop still flying after this time is reported as truncated.
+    """
+
+    def __init__(self, *, physics_dt: float = 0.05, decision_dt: float = 1.0, record: bool = True,
+                 max_time_s: float = 1200.0) -> None:
+        if not (physics_dt > 0 and decision_dt > 0):
+            raise ValueError(f"physics_dt={physics_dt}, decision_dt={decision_dt}: both must be > 0 s")
+        nsub = decision_dt / physics_dt
+        if abs(nsub - round(nsub)) > 1e-9 or round(nsub) < 1:
+            raise ValueError(f"decision_dt={decision_dt} s must be a whole multiple of physics_dt={physics_dt} s")
+        self.physics_dt, self.decision_dt, self.nsub = physics_dt, decision_dt, int(round(nsub))
+        self.record, self.max_time_s = record, max_time_s
+        self.n = 0
+
+    # -- set-up ------------------------------------------------------------------------------------------
+    def reset(self, setups: Sequence[DropSetup]) -> None:
+        """Start one drop per setup (full inflation at release)."""
+        setups = list(setups)
+        if not setups:
+            raise ValueError("reset: need at least one DropSetup")
+        n = self.n = len(setups)
+        self.setups = setups
+        packed: dict = {}
+        self.SP = np.empty((n, dyn.NP))
+        self.ENV = np.empty((n, dyn.NE))
+        spans = [(s.z_ground_msl - 100.0, s.release_u[2] + 1000.0) for s in setups]
+        nw = int(max(math.ceil((hi - lo) / 10.0) for lo, hi in spans)) + 1
+        self.WTAB = np.empty((n, nw, 2))
+        self.X = np.empty((n, dyn.NX))
+        self.z_payload = np.array([compute_mass_properties(s.system).components[3].z_m for s in setups])
+        self.TURB = np.zeros((n, N_TURB_STATE))
+        for i, s in enumerate(setups):
+            key = (s.system, s.gravity, s.aerodynamics)
+            if key not in packed:
+                packed[key] = dyn.pack_system(s.system, gravity=s.gravity, aerodynamics=s.aerodynamics)
+            self.SP[i] = packed[key]
+            lo, hi = spans[i]
+            z0, dz, table = s.wind.grid(lo, hi, spacing=(hi - lo) / (nw - 1))
+            self.WTAB[i] = table
+            self.ENV[i] = (s.z_ground_msl, s.temperature_offset_k, ATMOSPHERE_MODELS[s.atmosphere],
+                           SEVERITY[s.turbulence], z0, dz)
+            self.X[i] = initial_state(s)
+            if SEVERITY[s.turbulence] >= 0:
+                self.TURB[i] = stationary_state(s.rng)
+        self.P = np.ones((n, 4))  # all risers pressurized at release
+        self.target = np.ones((n, 4))
+        self.status = np.zeros(n, dtype=np.int64)
+        self.t = np.zeros(n)
+        self.actions = np.zeros(n, dtype=np.int64)
+        self.actuations = np.zeros(n, dtype=np.int64)
+        self._turbulent = np.array([SEVERITY[s.turbulence] >= 0 for s in setups])
+        self._rec = np.zeros((n, self.nsub if self.record else 0, dyn.NREC))
+        self._nrec = np.zeros(n, dtype=np.int64)
+        self._noise = np.zeros((n, self.nsub, N_TURB_NOISE))
+        self.history: list[list[np.ndarray]] = [[] for _ in range(n)]
+        self.action_history: list[list[tuple[float, int]]] = [[] for _ in range(n)]
+        if self.record:
+            for i in range(n):
+                self.history[i].append(self._record_row(i, 0.0, self.X[i], self.lbar[i], self._wind_at(i)))
+
+    def _wind_at(self, i: int) -> np.ndarray:
+        return self.setups[i].wind(self.X[i, 2])
+
+    def _record_row(self, i, t, x, lbar, wind_u) -> np.ndarray:
+        return np.concatenate([[t], x, lbar, wind_u, [self.actions[i]]])
+
+    # -- stepping ----------------------------------------------------------------------------------------
+    @property
+    def lbar(self) -> np.ndarray:
+        """Relative riser lengths l-bar (N, 4), 0 pressurized .. 1 vented."""
+        return np.vectorize(relative_length)(self.P) if self.n else np.zeros((0, 4))
+
+    @property
+    def done(self) -> np.ndarray:
+        return self.status != dyn.FLYING
+
+    @property
+    def truncated(self) -> np.ndarray:
+        return (self.status == dyn.FLYING) & (self.t >= self.max_time_s - 1e-9)
+
+    def step(self, actions) -> np.ndarray:
+        """Command actions (N,) (Discrete(9), see chute_env.actuators) and advance one decision interval.
+
+        Drops already landed keep their state. Returns the status array (0 flying, 1 landed).
+        Raises SimulationError if a state turns non-finite or diverges.
+        """
+        actions = check_actions(actions, self.n)
+        flying = self.status == dyn.FLYING
+        changed = flying & (actions != self.actions)
+        self.actuations += changed
+        for i in np.flatnonzero(changed):
+            self.action_history[i].append((float(self.t[i]), int(actions[i])))
+        self.actions = np.where(flying, actions, self.actions)
+        self.target[:] = ACTION_PRESSURE[self.actions]
+        for i in np.flatnonzero(flying & self._turbulent):
+            self._noise[i] = self.setups[i].rng.standard_normal((self.nsub, N_TURB_NOISE))
+        t0 = self.t.copy()
+        kernel = dyn.advance_serial if self.n <= 2 else dyn.advance_batch
+        kernel(self.X, self.P, self.target, self.status, self.t, self.SP, self.ENV, self.WTAB, self.TURB,
+               self._noise, self.physics_dt, self.nsub, self._rec, self._nrec)
+        bad = np.flatnonzero(self.status >= dyn.NONFINITE)
+        if bad.size:
+            i = int(bad[0])
+            kind = ("non-finite" if self.status[i] == dyn.NONFINITE
+                    else "diverging (|v| > 300 m/s or |omega| > 50 rad/s)")
+            raise SimulationError(
+                f"drop {i}: state became {kind} in the decision step starting at t = {t0[i]:.3f} s "
+                f"(substep of {self.physics_dt} s); state [p_u, q_nb, v_b, omega_b] = {np.array2string(self.X[i])}"
+            )
+        if self.record:
+            for i in np.flatnonzero(flying):
+                for s in range(self._nrec[i]):
+                    row = self._rec[i, s]
+                    t = t0[i] + (s + 1) * self.physics_dt if s < self._nrec[i] - 1 else self.t[i]
+                    self.history[i].append(np.concatenate([[t], row, [self.actions[i]]]))
+        return self.status.copy()
+
+    # -- outputs -----------------------------------------------------------------------------------------
+    def payload_position_velocity_u(self, x: np.ndarray, i: int):
+        """Container centroid position (m) and velocity (m/s) in ENU for states x (M, 13) of drop i."""
+        x = np.atleast_2d(x)
+        r = r_ub_batch(x[:, 3:7])
+        arm_b = np.zeros((len(x), 3))
+        arm_b[:, 2] = self.z_payload[i]
+        pos = x[:, :3] + np.einsum("nij,nj->ni", r, arm_b)
+        vel_b = x[:, 7:10] + np.cross(x[:, 10:13], arm_b)
+        return pos, np.einsum("nij,nj->ni", r, vel_b)
+
+    def summary(self, i: int = 0, target_xy=(0.0, 0.0)) -> dict:
+        """Touchdown summary of drop i: miss distance, flight time, touchdown velocity (payload, ENU)."""
+        pos, vel = self.payload_position_velocity_u(self.X[i:i + 1], i)
+        miss = float(np.hypot(pos[0, 0] - target_xy[0], pos[0, 1] - target_xy[1]))
+        return {
+            "landed": bool(self.status[i] == dyn.LANDED),
+            "miss_distance_m": miss,
+            "flight_time_s": float(self.t[i]),
+            "touchdown_point_m": [float(pos[0, 0]), float(pos[0, 1])],
+            "touchdown_velocity_mps": [float(v) for v in vel[0]],
+            "actuations": int(self.actuations[i]),
+        }
+
+    def trajectory(self, i: int = 0) -> dict:
+        """The recorded substep history of drop i as named columns (see docs/drop-log.md)."""
+        if not self.record:
+            raise RuntimeError("trajectory: this Simulator was created with record=False")
+        h = np.array(self.history[i])
+        x = h[:, 1:14]
+        pos, vel = self.payload_position_velocity_u(x, i)
+        eul = quat_to_euler(x[:, 3:7])
+        out = {"t": h[:, 0], "x": pos[:, 0], "y": pos[:, 1], "z": pos[:, 2],
+               "vx": vel[:, 0], "vy": vel[:, 1], "vz": vel[:, 2],
+               "roll": eul[:, 0], "pitch": eul[:, 1], "yaw": eul[:, 2],
+               "p": x[:, 10], "q": x[:, 11], "r": x[:, 12]}
+        for k in range(4):
+            out[f"l{k + 1}"] = h[:, 14 + k]
+        out["action"] = h[:, 21].astype(int)
+        out["wind_x"], out["wind_y"], out["wind_z"] = h[:, 18], h[:, 19], h[:, 20]
+        out["state"] = x
+        return out

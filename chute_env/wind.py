@@ -1,0 +1,98 @@
+"""Mean wind profiles versus altitude, in ENU {u} (m/s).
+
+A profile is a table of altitude above MSL (m) against the horizontal wind (w_x east, w_y north), as a
+dropsonde gives it, or built from a parametric power-law shear with linear veer. The compiled dynamics read
+a uniform resampling of it (:meth:`WindProfile.grid`), linear between nodes and held constant outside.
+
+Directions in parametric profiles are meteorological: the direction the wind blows FROM, clockwise from north
+(deg). A wind from 270 deg blows towards the east (w_x > 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+GRID_SPACING_M = 10.0
+
+
+@dataclass(frozen=True)
+class WindProfile:
+    """Tabulated mean wind: z_msl (m, strictly increasing), w_xy (m/s, shape (n, 2), ENU east/north)."""
+
+    z_msl: np.ndarray
+    w_xy: np.ndarray
+
+    def __post_init__(self) -> None:
+        z = np.asarray(self.z_msl, dtype=float)
+        w = np.asarray(self.w_xy, dtype=float)
+        if z.ndim != 1 or len(z) < 1 or w.shape != (len(z), 2):
+            raise ValueError(f"wind profile: z has shape {z.shape}, w_xy {w.shape}; need (n,) and (n, 2)")
+        if not (np.all(np.isfinite(z)) and np.all(np.isfinite(w))):
+            raise ValueError("wind profile: non-finite altitude or wind value")
+        if np.any(np.diff(z) <= 0):
+            i = int(np.argmax(np.diff(z) <= 0))
+            raise ValueError(f"wind profile: altitudes must increase strictly (row {i + 1}: {z[i + 1]} m)")
+        if np.any(np.abs(w) > 100.0):
+            raise ValueError("wind profile: |wind| above 100 m/s is outside the allowed range")
+        object.__setattr__(self, "z_msl", z)
+        object.__setattr__(self, "w_xy", w)
+
+    def __call__(self, z_msl) -> np.ndarray:
+        """Mean wind (m/s, ENU, shape (..., 3) with w_z = 0) at altitudes z_msl (m)."""
+        z = np.asarray(z_msl, dtype=float)
+        out = np.zeros(z.shape + (3,))
+        out[..., 0] = np.interp(z, self.z_msl, self.w_xy[:, 0])
+        out[..., 1] = np.interp(z, self.z_msl, self.w_xy[:, 1])
+        return out
+
+    def grid(self, z_lo: float, z_hi: float, spacing: float = GRID_SPACING_M) -> tuple[float, float, np.ndarray]:
+        """Uniform resampling for the kernel over [z_lo, z_hi]: (z0 (m), dz (m), table (n, 2))."""
+        n = max(2, int(np.ceil((z_hi - z_lo) / spacing)) + 1)
+        z = z_lo + spacing * np.arange(n)
+        return float(z_lo), float(spacing), self(z)[:, :2].copy()
+
+    @classmethod
+    def uniform(cls, w_x: float, w_y: float) -> WindProfile:
+        """Constant wind (m/s, ENU) at every altitude."""
+        return cls(np.array([-1000.0, 30000.0]), np.array([[w_x, w_y], [w_x, w_y]]))
+
+    @classmethod
+    def power_law(
+        cls,
+        *,
+        z_ground_msl: float,
+        speed_ref_mps: float,
+        ref_height_agl_m: float,
+        shear_exponent: float,
+        direction_ground_deg: float,
+        veer_deg: float,
+        top_agl_m: float = 5000.0,
+    ) -> WindProfile:
+        """Speed (h / h_ref)^alpha (h above ground, floored at 1 m) and direction veering linearly up to h_ref."""
+        h = np.concatenate([[0.0, 1.0], np.geomspace(2.0, top_agl_m, 80)])
+        speed = speed_ref_mps * (np.maximum(h, 1.0) / ref_height_agl_m) ** shear_exponent
+        speed[0] = speed[1]
+        from_deg = direction_ground_deg + veer_deg * np.clip(h / ref_height_agl_m, 0.0, 1.0)
+        to_rad = np.radians(from_deg + 180.0)
+        w = np.stack([speed * np.sin(to_rad), speed * np.cos(to_rad)], axis=1)
+        return cls(z_ground_msl + h, w)
+
+
+@njit(cache=True, inline="always")
+def mean_wind_at(z_msl: float, z0: float, dz: float, table: np.ndarray) -> tuple[float, float]:
+    """Linear interpolation in a uniform wind table (kernel side of :meth:`WindProfile.grid`)."""
+    n = table.shape[0]
+    s = (z_msl - z0) / dz
+    if s <= 0.0:
+        return table[0, 0], table[0, 1]
+    if s >= n - 1:
+        return table[n - 1, 0], table[n - 1, 1]
+    i = int(s)
+    f = s - i
+    return (
+        table[i, 0] + f * (table[i + 1, 0] - table[i, 0]),
+        table[i, 1] + f * (table[i + 1, 1] - table[i, 1]),
+    )
