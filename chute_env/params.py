@@ -145,15 +145,15 @@ class SystemParams(_Frozen):
 
     def merged(self, overrides: dict, *, source: str = "overrides") -> SystemParams:
         """A copy with nested ``overrides`` applied (same keys as the YAML), validated as a whole."""
-        data = _deep_merge(self.model_dump(), overrides)
+        data = deep_merge(self.model_dump(), overrides)
         return validate_model(SystemParams, data, source=source)
 
 
-def _deep_merge(base: dict, extra: dict) -> dict:
+def deep_merge(base: dict, extra: dict) -> dict:
     out = dict(base)
     for key, value in extra.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _deep_merge(out[key], value)
+            out[key] = deep_merge(out[key], value)
         else:
             out[key] = value
     return out

@@ -1,0 +1,84 @@
+"""Baseline controllers: neutral risers, random actions, and a minimal pointing controller."""
+
+from __future__ import annotations
+
+import numpy as np
+from chute_env.agents.base import Controller, register
+
+from chute_env.actuators import N_ACTIONS, action_drive_direction_b
+from chute_env.observation import OBS_INDEX
+
+_DRIVE_B = np.array([action_drive_direction_b(a) for a in range(N_ACTIONS)])  # (9, 3) body drive directions
+
+
+@register
+class NoControl(Controller):
+    """All risers pressurized, always (action 0)."""
+
+    name = "none"
+
+    def act_batch(self, obs):
+        return np.zeros(len(obs), dtype=np.int64)
+
+
+@register
+class RandomControl(Controller):
+    """A uniformly random action held for ``hold`` decisions."""
+
+    name = "random"
+
+    def __init__(self, hold: int = 5) -> None:
+        self.hold = hold
+
+    def reset(self, seed=None):
+        super().reset(seed)
+        self._k, self._a = 0, None
+
+    def act_batch(self, obs):
+        if self._a is None or len(self._a) != len(obs) or self._k % self.hold == 0:
+            self._a = self.rng.integers(0, N_ACTIONS, size=len(obs))
+        self._k += 1
+        return self._a.copy()
+
+
+def drive_directions_u(cos_yaw: np.ndarray, sin_yaw: np.ndarray) -> np.ndarray:
+    """ENU drive directions (N, 9, 2) of every action at headings given by cos/sin of yaw.
+
+    A body horizontal vector (b_x, b_y) at heading psi points (east, north) = (b_x sin + b_y cos, b_x cos - b_y sin).
+    """
+    bx, by = _DRIVE_B[None, :, 0], _DRIVE_B[None, :, 1]
+    c, s = cos_yaw[:, None], sin_yaw[:, None]
+    return np.stack([bx * s + by * c, bx * c - by * s], axis=-1)
+
+
+@register
+class PointingControl(Controller):
+    """Predict the landing point by straight-line extrapolation of the ground velocity over the time to go and
+    vent the riser(s) whose drive points most nearly against the predicted miss; neutral inside ``deadband_m``."""
+
+    name = "pointing"
+
+    def __init__(self, deadband_m: float = 30.0, keep_cos: float = 0.9) -> None:
+        self.deadband_m = deadband_m
+        self.keep_cos = keep_cos  # keep the current action while its drive is within ~25 deg of the wish
+
+    def reset(self, seed=None):
+        super().reset(seed)
+        self._prev = None
+
+    def act_batch(self, obs):
+        o = np.asarray(obs, dtype=float)
+        t_go = o[:, OBS_INDEX["h_agl"]] / np.maximum(-o[:, OBS_INDEX["vz"]], 1.0)
+        miss = o[:, [OBS_INDEX["dx"], OBS_INDEX["dy"]]] + o[:, [OBS_INDEX["vx"], OBS_INDEX["vy"]]] * t_go[:, None]
+        dist = np.linalg.norm(miss, axis=1)
+        want = -miss / np.maximum(dist, 1e-9)[:, None]
+        drive = drive_directions_u(o[:, OBS_INDEX["cos_yaw"]], o[:, OBS_INDEX["sin_yaw"]])
+        score = np.einsum("nak,nk->na", drive, want)
+        score[:, 0] = -np.inf
+        act = np.argmax(score, axis=1)
+        if self._prev is not None and len(self._prev) == len(o):
+            keep = score[np.arange(len(o)), self._prev] > self.keep_cos
+            act = np.where(keep, self._prev, act)
+        act = np.where(dist > self.deadband_m, act, 0).astype(np.int64)
+        self._prev = act
+        return act

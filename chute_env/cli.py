@@ -1,0 +1,134 @@
+"""The ``chute`` command line: demo, model, simulate, bench.
+
+Every subcommand that prints JSON keeps its keys stable (a public contract); new keys are added, never renamed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from chute_env.droplog import DropLogError
+from chute_env.params import ConfigError
+
+
+def _cmd_model(args) -> int:
+    from chute_env.apparent_mass import apparent_mass_terms
+    from chute_env.mass_properties import compute_mass_properties
+    from chute_env.params import SystemParams, load_system
+
+    params = load_system(Path(args.system)) if args.system else SystemParams.default()
+    if args.payload_mass is not None:
+        params = params.with_payload(mass_kg=args.payload_mass)
+    out = compute_mass_properties(params).as_dict()
+    out["apparent"] = apparent_mass_terms(params.geometry, params.apparent, rho=args.rho)
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"G-12/A-22 system: m = {out['mass_kg']:.1f} kg, z_G = {out['z_G_m']:.2f} m below the skirt plane")
+    print(f"I_xx = I_yy = {out['I_xx']:,.1f} kg m^2, I_zz = {out['I_zz']:,.1f} kg m^2")
+    print(f"{'component':<18}{'m (kg)':>9}{'z_i (m)':>10}{'I~aa':>11}{'I_xx^i':>13}{'I_zz^i':>10}")
+    for c in out["components"]:
+        print(f"{c['name']:<18}{c['mass_kg']:>9.1f}{c['z_m']:>10.2f}{c['i_aa_centroid']:>11.2f}"
+              f"{c['i_xx_o']:>13.2f}{c['i_zz_o']:>10.2f}")
+    a = out["apparent"]
+    print(f"apparent masses at rho = {args.rho} kg/m^3: m_a = {a['m_a']:.1f} kg, alpha11 = {a['alpha11']:.1f} kg, "
+          f"alpha33 = {a['alpha33']:.1f} kg, alpha44 = {a['alpha44']:.1f} kg m^2, alpha15 = {a['alpha15']:.1f} kg m, "
+          f"alpha66 = {a['alpha66']:.1f} kg m^2")
+    return 0
+
+
+def _simulate(scenario_name: str, controller: str, seed: int, out: Path | None):
+    from chute_env.agents import make_controller
+    from chute_env.rollout import run_scenario, write_simulated_log
+    from chute_env.scenario import load_scenario
+
+    scenario = load_scenario(scenario_name)
+    ctrl = make_controller(controller)
+    sim = run_scenario(scenario, ctrl, [seed], record=out is not None)
+    if out is None:
+        return scenario, sim.summary(0, scenario.drop_zone.target_m)
+    return scenario, write_simulated_log(out, sim, 0, scenario, controller=controller, seed=seed)
+
+
+def _cmd_simulate(args) -> int:
+    scenario, summary = _simulate(args.scenario, args.controller, args.seed, Path(args.out))
+    summary.update({"scenario": scenario.name, "controller": args.controller, "seed": args.seed, "out": args.out})
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    print(f"chute demo: one drop of the default G-12/A-22 system, scenario 'default', controller 'pointing', "
+          f"seed {args.seed}")
+    scenario, s = _simulate("default", "pointing", args.seed, Path(args.out))
+    vx, vy, vz = s["touchdown_velocity_mps"]
+    print(f"  release {scenario.release.altitude_agl_m:.0f} m above a drop zone at {scenario.drop_zone.elevation_m:.0f} m "
+          f"MSL, wind {scenario.wind.speed_ref_mps:.0f} m/s aloft, {scenario.turbulence.severity} turbulence")
+    print(f"  miss distance      {s['miss_distance_m']:8.1f} m")
+    print(f"  flight time        {s['flight_time_s']:8.1f} s")
+    print(f"  touchdown velocity {vx:+6.2f} E {vy:+6.2f} N {vz:+6.2f} U m/s")
+    print(f"  riser actuations   {s['actuations']:8d}")
+    print(f"  drop log written to {args.out}/ (trajectory.csv, wind.csv, meta.json)")
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from chute_env.eval.bench import run_bench
+
+    res = run_bench(batch_size=args.batch, batch_seconds=args.seconds, repeats=args.repeats)
+    if args.json:
+        print(json.dumps(res, indent=2))
+    else:
+        print(f"single default drop: {res['single_drop_wall_s'] * 1e3:.1f} ms wall for {res['single_drop_flight_s']:.0f} s "
+              f"of flight ({res['realtime_factor']:.0f}x real time)")
+        print(f"batched: {res['batched_physics_steps_per_s'] / 1e6:.2f} M physics steps/s for {res['batch_size']} drops "
+              f"on {res['threads']} threads")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="chute", description="Guided round cargo parachute (G-12/A-22) simulator and tools")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    d = sub.add_parser("demo", help="fly one default drop with a pointing controller and write its drop log")
+    d.add_argument("--out", default="demo-drop", help="drop-log folder to write (default: demo-drop)")
+    d.add_argument("--seed", type=int, default=0)
+    d.set_defaults(func=_cmd_demo)
+
+    m = sub.add_parser("model", help="mass properties and apparent masses of the system")
+    m.add_argument("--json", action="store_true", help="print JSON")
+    m.add_argument("--rho", type=float, default=1.0, help="air density for the apparent masses (kg/m^3, default 1)")
+    m.add_argument("--system", help="a system YAML (default: the G-12/A-22 of the paper)")
+    m.add_argument("--payload-mass", type=float, help="payload mass (kg)")
+    m.set_defaults(func=_cmd_model)
+
+    s = sub.add_parser("simulate", help="simulate one drop and write a drop log; prints a JSON summary")
+    s.add_argument("--scenario", default="default", help="scenario name (configs/scenarios) or YAML path")
+    s.add_argument("--controller", default="none", help="controller name: none, random, pointing")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--out", required=True, help="drop-log folder to write")
+    s.set_defaults(func=_cmd_simulate)
+
+    b = sub.add_parser("bench", help="time a single drop and a batch of drops")
+    b.add_argument("--json", action="store_true")
+    b.add_argument("--batch", type=int, default=1024, help="batch size (default 1024)")
+    b.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per batched run (default 20)")
+    b.add_argument("--repeats", type=int, default=3, help="timed repeats, best kept (default 3)")
+    b.set_defaults(func=_cmd_bench)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, DropLogError, ValueError) as exc:
+        print(f"chute {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,199 @@
+"""The drop-log folder format (docs/drop-log.md): trajectory.csv, wind.csv and meta.json.
+
+Writers never leave partial files: each file is written to a temporary name in the folder and renamed over
+the final name only once all three are complete. Readers accept missing optional columns and empty cells
+(measured logs at other rates), and reject malformed files with an error naming the file, line and column.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+FORMAT_VERSION = 1
+TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "p", "q", "r",
+                      "l1", "l2", "l3", "l4", "action")
+OPTIONAL_COLUMNS = ("wx", "wy", "wz")  # true wind at the system (simulated logs only), m/s ENU
+WIND_COLUMNS = ("z", "wx", "wy")
+# Plausible ranges per column; a value outside is an error naming file, line and column.
+COLUMN_RANGES = {
+    "t": (0.0, 1e5), "x": (-1e6, 1e6), "y": (-1e6, 1e6), "z": (-1000.0, 30000.0),
+    "vx": (-200.0, 200.0), "vy": (-200.0, 200.0), "vz": (-200.0, 200.0),
+    "roll": (-math.pi - 1e-6, math.pi + 1e-6), "pitch": (-math.pi / 2 - 1e-6, math.pi / 2 + 1e-6),
+    "yaw": (-math.pi - 1e-6, math.pi + 1e-6), "p": (-50.0, 50.0), "q": (-50.0, 50.0), "r": (-50.0, 50.0),
+    "l1": (-0.01, 1.01), "l2": (-0.01, 1.01), "l3": (-0.01, 1.01), "l4": (-0.01, 1.01), "action": (0, 8),
+    "wx": (-100.0, 100.0), "wy": (-100.0, 100.0), "wz": (-100.0, 100.0),
+}
+
+
+class DropLogError(ValueError):
+    """A drop log cannot be read; the message names the file, line and column."""
+
+
+@dataclass
+class DropLog:
+    """A drop log in memory: columns as float arrays (NaN where a cell was empty)."""
+
+    trajectory: dict[str, np.ndarray]
+    wind: dict[str, np.ndarray]
+    meta: dict
+    path: Path | None = None
+
+
+def _csv_text(columns: dict[str, np.ndarray], names) -> str:
+    lines = [",".join(names)]
+    arrays = [np.asarray(columns[c]) for c in names]
+    n = len(arrays[0])
+    for i in range(n):
+        cells = []
+        for c, a in zip(names, arrays, strict=True):
+            v = a[i]
+            if c == "action":
+                cells.append("" if not np.isfinite(v) else str(int(v)))
+            else:
+                cells.append("" if not np.isfinite(v) else f"{float(v):.9g}")
+        lines.append(",".join(cells))
+    return "\n".join(lines) + "\n"
+
+
+def write_drop_log(folder: Path, trajectory: dict, wind: dict, meta: dict) -> Path:
+    """Write a drop log into ``folder`` (created if needed); all three files appear together or not at all."""
+    folder = Path(folder)
+    for c in TRAJECTORY_COLUMNS:
+        if c not in trajectory:
+            raise DropLogError(f"write_drop_log: trajectory lacks required column {c!r}")
+    names = list(TRAJECTORY_COLUMNS) + [c for c in OPTIONAL_COLUMNS if c in trajectory]
+    texts = {
+        "trajectory.csv": _csv_text(trajectory, names),
+        "wind.csv": _csv_text(wind, WIND_COLUMNS),
+        "meta.json": json.dumps({"format_version": FORMAT_VERSION, **meta}, indent=2, default=_json_default) + "\n",
+    }
+    folder.mkdir(parents=True, exist_ok=True)
+    temps = {}
+    try:
+        for name, text in texts.items():
+            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", dir=folder)
+            with os.fdopen(fd, "w") as f:
+                f.write(text)
+            temps[name] = tmp
+        for name, tmp in temps.items():
+            os.replace(tmp, folder / name)
+    finally:
+        for tmp in temps.values():
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+    return folder
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def _read_csv(path: Path, required: tuple[str, ...], known: tuple[str, ...]) -> dict[str, np.ndarray]:
+    if not path.is_file():
+        raise DropLogError(f"{path}: missing file")
+    with path.open(newline="") as f:
+        reader = csv.reader(f)
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise DropLogError(f"{path}: line 1: empty file, expected a header") from None
+        for c in required:
+            if c not in header:
+                raise DropLogError(f"{path}: line 1: required column {c!r} missing (header: {header})")
+        dup = {c for c in header if header.count(c) > 1}
+        if dup:
+            raise DropLogError(f"{path}: line 1: duplicate column(s) {sorted(dup)}")
+        unknown = [c for c in header if c not in known]
+        if unknown:
+            raise DropLogError(f"{path}: line 1: unknown column(s) {unknown}; known: {list(known)}")
+        rows = []
+        for lineno, row in enumerate(reader, start=2):
+            if not row:
+                continue
+            if len(row) != len(header):
+                raise DropLogError(f"{path}: line {lineno}: {len(row)} cells, header has {len(header)}")
+            vals = []
+            for c, cell in zip(header, row, strict=True):
+                cell = cell.strip()
+                if cell == "":
+                    vals.append(math.nan)
+                    continue
+                try:
+                    v = float(cell)
+                except ValueError:
+                    raise DropLogError(f"{path}: line {lineno}, column {c!r}: {cell!r} is not a number") from None
+                if not math.isfinite(v):
+                    raise DropLogError(f"{path}: line {lineno}, column {c!r}: {cell!r} is not finite")
+                lo, hi = COLUMN_RANGES.get(c, (-math.inf, math.inf))
+                if not lo <= v <= hi:
+                    raise DropLogError(f"{path}: line {lineno}, column {c!r}: {v} outside the plausible range "
+                                       f"[{lo}, {hi}]")
+                if c == "action" and v != int(v):
+                    raise DropLogError(f"{path}: line {lineno}, column 'action': {cell!r} is not an integer 0-8")
+                vals.append(v)
+            rows.append(vals)
+    data = np.array(rows, dtype=float).reshape(-1, len(header))
+    return {c: data[:, j] for j, c in enumerate(header)}
+
+
+def _check_increasing(path: Path, col: str, values: np.ndarray) -> None:
+    if np.any(np.isnan(values)):
+        i = int(np.argmax(np.isnan(values)))
+        raise DropLogError(f"{path}: line {i + 2}, column {col!r}: empty cell; {col} is required on every row")
+    bad = np.flatnonzero(np.diff(values) <= 0)
+    if bad.size:
+        i = int(bad[0]) + 1
+        raise DropLogError(f"{path}: line {i + 2}, column {col!r}: {values[i]} does not increase "
+                           f"(previous row {values[i - 1]})")
+
+
+def read_drop_log(folder: Path) -> DropLog:
+    """Read and check a drop-log folder."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise DropLogError(f"{folder}: not a drop-log folder")
+    traj_path, wind_path, meta_path = folder / "trajectory.csv", folder / "wind.csv", folder / "meta.json"
+    traj = _read_csv(traj_path, ("t",), TRAJECTORY_COLUMNS + OPTIONAL_COLUMNS)
+    _check_increasing(traj_path, "t", traj["t"])
+    wind = _read_csv(wind_path, WIND_COLUMNS, WIND_COLUMNS)
+    _check_increasing(wind_path, "z", wind["z"])
+    if not meta_path.is_file():
+        raise DropLogError(f"{meta_path}: missing file")
+    try:
+        meta = json.loads(meta_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise DropLogError(f"{meta_path}: line {exc.lineno}, column {exc.colno}: invalid JSON: {exc.msg}") from None
+    if not isinstance(meta, dict):
+        raise DropLogError(f"{meta_path}: line 1: top level must be an object")
+    return DropLog(traj, wind, meta, folder)
+
+
+def resample(columns: dict[str, np.ndarray], rate_hz: float) -> dict[str, np.ndarray]:
+    """Columns on a uniform time grid t = 0, 1/rate, ... plus the last sample (linear; angles unwrapped)."""
+    t = columns["t"]
+    grid = np.arange(0.0, t[-1], 1.0 / rate_hz)
+    if len(grid) == 0 or grid[-1] < t[-1]:
+        grid = np.append(grid, t[-1])
+    out = {"t": grid}
+    for c, v in columns.items():
+        if c == "t" or np.ndim(v) != 1:
+            continue
+        if c == "action":
+            out[c] = v[np.clip(np.searchsorted(t, grid, side="right") - 1, 0, len(t) - 1)]
+        elif c in ("roll", "yaw"):
+            out[c] = np.angle(np.exp(1j * np.interp(grid, t, np.unwrap(v))))
+        else:
+            out[c] = np.interp(grid, t, v)
+    return out

@@ -1,0 +1,71 @@
+"""Whole drops: a scenario, a controller and a seed in; a touchdown summary and a drop log out."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from chute_env import __version__
+from chute_env.droplog import resample, write_drop_log
+from chute_env.mass_properties import compute_mass_properties
+from chute_env.observation import observe
+from chute_env.scenario import Scenario, build_setup
+from chute_env.simulator import Simulator
+
+
+def run_scenario(scenario: Scenario, controller, seeds, *, record: bool = True) -> Simulator:
+    """Fly one drop per seed of ``scenario`` (batched) under ``controller`` until all land or time runs out."""
+    seeds = [int(s) for s in np.atleast_1d(seeds)]
+    setups = [build_setup(scenario, np.random.default_rng(s)) for s in seeds]
+    sim = Simulator(physics_dt=scenario.sim.physics_dt_s, decision_dt=scenario.sim.decision_dt_s,
+                    record=record, max_time_s=scenario.sim.max_time_s)
+    sim.reset(setups)
+    controller.reset(seeds[0])
+    forecasts = [s.wind for s in setups]
+    target = np.asarray(scenario.drop_zone.target_m, dtype=float)
+    while not np.all(sim.done | sim.truncated):
+        actions = controller.act_batch(observe(sim, forecasts, target))
+        sim.step(actions)
+    return sim
+
+
+def drop_log_columns(sim: Simulator, i: int, target_xy, log_rate_hz: float) -> dict:
+    """Drop-log trajectory columns of drop i at log_rate_hz, x/y relative to the target."""
+    tr = sim.trajectory(i)
+    tr = {k: v for k, v in tr.items() if k != "state"}
+    tr["x"] = tr["x"] - target_xy[0]
+    tr["y"] = tr["y"] - target_xy[1]
+    tr["wx"], tr["wy"], tr["wz"] = tr.pop("wind_x"), tr.pop("wind_y"), tr.pop("wind_z")
+    return resample(tr, log_rate_hz)
+
+
+def write_simulated_log(out: Path, sim: Simulator, i: int, scenario: Scenario, *, controller: str, seed: int) -> dict:
+    """Write drop i as a drop log and return its summary (the JSON that ``chute simulate`` prints)."""
+    target = np.asarray(scenario.drop_zone.target_m, dtype=float)
+    summary = sim.summary(i, target)
+    setup = sim.setups[i]
+    z = np.arange(setup.z_ground_msl, setup.release_u[2] + 100.0, 50.0)
+    w = setup.wind(z)
+    meta = {
+        "kind": "simulated",
+        "chute_env_version": __version__,
+        "scenario": scenario.name,
+        "controller": controller,
+        "seed": seed,
+        "drop_zone_elevation_m": setup.z_ground_msl,
+        "target_m": target.tolist(),
+        "frame": "ENU: x east, y north from the target (m); z above MSL (m); positions of the container centroid",
+        "atmosphere": {"model": setup.atmosphere, "temperature_offset_k": setup.temperature_offset_k},
+        "turbulence": setup.turbulence,
+        "log_rate_hz": scenario.sim.log_rate_hz,
+        "physics_dt_s": sim.physics_dt,
+        "decision_dt_s": sim.decision_dt,
+        "system": scenario.system.model_dump(),
+        "mass_properties": {k: v for k, v in compute_mass_properties(scenario.system).as_dict().items()
+                            if k != "components"},
+        "summary": summary,
+    }
+    write_drop_log(out, drop_log_columns(sim, i, target, scenario.sim.log_rate_hz),
+                   {"z": z, "wx": w[:, 0], "wy": w[:, 1]}, meta)
+    return summary

@@ -1,0 +1,1 @@
+"""Benchmarks of the model and of controllers (installed as ``chute_env.eval``)."""

@@ -1,0 +1,65 @@
+"""Speed of the simulator: one whole default drop, and physics steps per second for a batch.
+
+A benchmark measures; it asserts nothing. ``chute bench --json`` prints the figures.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numba
+import numpy as np
+
+from chute_env.agents import make_controller
+from chute_env.rollout import run_scenario
+from chute_env.scenario import build_setup, load_scenario
+from chute_env.simulator import Simulator
+
+
+def time_single_drop(repeats: int = 3) -> tuple[float, float]:
+    """Best wall time (s) of one whole default drop (neutral risers, no recording) and its flight time (s)."""
+    scenario = load_scenario("default")
+    ctrl = make_controller("none")
+    run_scenario(scenario, ctrl, [0], record=False)  # compile / warm up
+    best, flight = np.inf, 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sim = run_scenario(scenario, ctrl, [0], record=False)
+        best = min(best, time.perf_counter() - t0)
+        flight = float(sim.t[0])
+    return best, flight
+
+
+def time_batch(batch_size: int, seconds: float, repeats: int = 3) -> float:
+    """Physics (RK4) steps per second for batch_size default drops over ``seconds`` of flight, actions varying."""
+    scenario = load_scenario("default")
+    setups = [build_setup(scenario, np.random.default_rng(i)) for i in range(batch_size)]
+    best = np.inf
+    nsteps = 0
+    for rep in range(repeats + 1):
+        sim = Simulator(record=False)
+        sim.reset(setups)
+        rng = np.random.default_rng(rep)
+        n_dec = int(seconds / sim.decision_dt)
+        t0 = time.perf_counter()
+        for _ in range(n_dec):
+            sim.step(rng.integers(0, 9, size=batch_size))
+        dt = time.perf_counter() - t0
+        nsteps = n_dec * sim.nsub * batch_size
+        if rep > 0:  # the first pass compiles
+            best = min(best, dt)
+        for s in setups:  # fresh generators for the next pass
+            s.rng = np.random.default_rng(0)
+    return nsteps / best
+
+
+def run_bench(batch_size: int = 1024, batch_seconds: float = 20.0, repeats: int = 3) -> dict:
+    wall, flight = time_single_drop(repeats)
+    return {
+        "single_drop_wall_s": wall,
+        "single_drop_flight_s": flight,
+        "realtime_factor": flight / wall,
+        "batched_physics_steps_per_s": time_batch(batch_size, batch_seconds, repeats),
+        "batch_size": batch_size,
+        "threads": numba.get_num_threads(),
+    }

@@ -1,0 +1,1 @@
+"""Training of steering policies (installed as ``chute_env.train``)."""
