@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from chute_env.agents.base import Controller, register
 
 from chute_env.actuators import N_ACTIONS, action_drive_direction_b
+from chute_env.agents.base import Controller, register
 from chute_env.observation import OBS_INDEX
 
 _DRIVE_B = np.array([action_drive_direction_b(a) for a in range(N_ACTIONS)])  # (9, 3) body drive directions

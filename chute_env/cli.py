@@ -65,8 +65,9 @@ def _cmd_demo(args) -> int:
           f"seed {args.seed}")
     scenario, s = _simulate("default", "pointing", args.seed, Path(args.out))
     vx, vy, vz = s["touchdown_velocity_mps"]
-    print(f"  release {scenario.release.altitude_agl_m:.0f} m above a drop zone at {scenario.drop_zone.elevation_m:.0f} m "
-          f"MSL, wind {scenario.wind.speed_ref_mps:.0f} m/s aloft, {scenario.turbulence.severity} turbulence")
+    print(f"  release {scenario.release.altitude_agl_m:.0f} m above a drop zone at "
+          f"{scenario.drop_zone.elevation_m:.0f} m MSL, wind {scenario.wind.speed_ref_mps:.0f} m/s aloft, "
+          f"{scenario.turbulence.severity} turbulence")
     print(f"  miss distance      {s['miss_distance_m']:8.1f} m")
     print(f"  flight time        {s['flight_time_s']:8.1f} s")
     print(f"  touchdown velocity {vx:+6.2f} E {vy:+6.2f} N {vz:+6.2f} U m/s")
@@ -82,15 +83,16 @@ def _cmd_bench(args) -> int:
     if args.json:
         print(json.dumps(res, indent=2))
     else:
-        print(f"single default drop: {res['single_drop_wall_s'] * 1e3:.1f} ms wall for {res['single_drop_flight_s']:.0f} s "
-              f"of flight ({res['realtime_factor']:.0f}x real time)")
-        print(f"batched: {res['batched_physics_steps_per_s'] / 1e6:.2f} M physics steps/s for {res['batch_size']} drops "
-              f"on {res['threads']} threads")
+        print(f"single default drop: {res['single_drop_wall_s'] * 1e3:.1f} ms wall for "
+              f"{res['single_drop_flight_s']:.0f} s of flight ({res['realtime_factor']:.0f}x real time)")
+        print(f"batched: {res['batched_physics_steps_per_s'] / 1e6:.2f} M physics steps/s for "
+              f"{res['batch_size']} drops on {res['threads']} threads")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="chute", description="Guided round cargo parachute (G-12/A-22) simulator and tools")
+    p = argparse.ArgumentParser(prog="chute",
+                                description="Guided round cargo parachute (G-12/A-22) simulator and tools")
     sub = p.add_subparsers(dest="command", required=True)
 
     d = sub.add_parser("demo", help="fly one default drop with a pointing controller and write its drop log")

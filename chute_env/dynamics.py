@@ -212,6 +212,15 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, r, out) -> None:
     out[6] = 0.5 * (qw * rr + qx * q - qy * p)
 
 
+def derivative(x, sp, env, wtab, lbar=None, gust_u=None) -> np.ndarray:
+    """Python entry to :func:`state_derivative`: dx/dt (13,) for a state x (13,) (tests, identification)."""
+    out = np.empty(NX)
+    lbar = np.zeros(4) if lbar is None else np.asarray(lbar, dtype=float)
+    gust_u = np.zeros(3) if gust_u is None else np.asarray(gust_u, dtype=float)
+    state_derivative(np.asarray(x, dtype=float), lbar, gust_u, sp, env, wtab, np.empty((3, 3)), out)
+    return out
+
+
 @njit(cache=True)
 def rk4_step(x, l0, l1, l2, gust_u, sp, env, wtab, h, work, r) -> None:
     """One classical RK4 step of size h (s) in place; riser lengths l0, l1, l2 at t, t + h/2, t + h.

@@ -60,6 +60,10 @@ class DropSetup:
         self.release_u = np.asarray(self.release_u, dtype=float)
         if self.release_u.shape != (3,) or not np.all(np.isfinite(self.release_u)):
             raise ValueError(f"release_u {self.release_u!r}: need three finite coordinates (m)")
+        for name in ("velocity_u", "omega_b"):
+            v = getattr(self, name)
+            if v is not None and (np.shape(v) != (3,) or not np.all(np.isfinite(v))):
+                raise ValueError(f"{name} {v!r}: need three finite components")
         if self.release_u[2] <= self.z_ground_msl:
             raise ValueError(
                 f"release altitude {self.release_u[2]} m MSL is not above the ground {self.z_ground_msl} m MSL")
@@ -83,6 +87,26 @@ def initial_state(setup: DropSetup) -> np.ndarray:
         v_u = np.asarray(setup.velocity_u, dtype=float)
     omega = np.zeros(3) if setup.omega_b is None else np.asarray(setup.omega_b, dtype=float)
     return np.concatenate([setup.release_u, q, r_ub.T @ v_u, omega])
+
+
+def _wind_span(setup: DropSetup) -> tuple[float, float]:
+    return setup.z_ground_msl - 100.0, setup.release_u[2] + 1000.0
+
+
+def wind_table_size(setup: DropSetup, spacing: float = 10.0) -> int:
+    """Nodes needed to tabulate the setup's wind every ``spacing`` m (or closer) over its altitude span."""
+    lo, hi = _wind_span(setup)
+    return int(math.ceil((hi - lo) / spacing)) + 1
+
+
+def pack_environment(setup: DropSetup, nw: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The kernel's environment vector (NE,) and uniform wind table (nw, 2) of a setup."""
+    nw = wind_table_size(setup) if nw is None else nw
+    lo, hi = _wind_span(setup)
+    z0, dz, table = setup.wind.grid(lo, hi, spacing=(hi - lo) / (nw - 1))
+    env = np.array([setup.z_ground_msl, setup.temperature_offset_k, ATMOSPHERE_MODELS[setup.atmosphere],
+                    SEVERITY[setup.turbulence], z0, dz], dtype=float)
+    return env, table
 
 
 class Simulator:
@@ -117,8 +141,7 @@ class Simulator:
         packed: dict = {}
         self.SP = np.empty((n, dyn.NP))
         self.ENV = np.empty((n, dyn.NE))
-        spans = [(s.z_ground_msl - 100.0, s.release_u[2] + 1000.0) for s in setups]
-        nw = int(max(math.ceil((hi - lo) / 10.0) for lo, hi in spans)) + 1
+        nw = max(wind_table_size(s) for s in setups)
         self.WTAB = np.empty((n, nw, 2))
         self.X = np.empty((n, dyn.NX))
         self.z_payload = np.array([compute_mass_properties(s.system).components[3].z_m for s in setups])
@@ -128,11 +151,7 @@ class Simulator:
             if key not in packed:
                 packed[key] = dyn.pack_system(s.system, gravity=s.gravity, aerodynamics=s.aerodynamics)
             self.SP[i] = packed[key]
-            lo, hi = spans[i]
-            z0, dz, table = s.wind.grid(lo, hi, spacing=(hi - lo) / (nw - 1))
-            self.WTAB[i] = table
-            self.ENV[i] = (s.z_ground_msl, s.temperature_offset_k, ATMOSPHERE_MODELS[s.atmosphere],
-                           SEVERITY[s.turbulence], z0, dz)
+            self.ENV[i], self.WTAB[i] = pack_environment(s, nw)
             self.X[i] = initial_state(s)
             if SEVERITY[s.turbulence] >= 0:
                 self.TURB[i] = stationary_state(s.rng)

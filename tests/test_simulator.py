@@ -1,0 +1,64 @@
+"""Batching, seeding, ground contact and step settings of the Simulator."""
+
+import numpy as np
+import pytest
+
+from chute_env.agents import make_controller
+from chute_env.dynamics import LANDED
+from chute_env.rollout import run_scenario
+from chute_env.scenario import load_scenario
+from chute_env.simulator import Simulator
+
+from .helpers import calm_setup, fly
+
+
+def test_batched_equals_single_runs():
+    """Three drops run in the threaded kernel; each equals its own one-drop (serial kernel) run bit for bit."""
+    scen = load_scenario("default")
+    seeds = [3, 11, 5]
+    batch = run_scenario(scen, make_controller("none"), seeds, record=False)
+    for k, s in enumerate(seeds):
+        single = run_scenario(scen, make_controller("none"), [s], record=False)
+        assert np.array_equal(single.X[0], batch.X[k])
+        assert single.t[0] == batch.t[k]
+
+
+def test_same_seed_same_drop_and_different_seed_differs():
+    scen = load_scenario("default")
+    a = run_scenario(scen, make_controller("pointing"), [1], record=False)
+    b = run_scenario(scen, make_controller("pointing"), [1], record=False)
+    c = run_scenario(scen, make_controller("pointing"), [2], record=False)
+    assert np.array_equal(a.X, b.X)
+    assert not np.array_equal(a.X, c.X)
+
+
+def test_touchdown_is_interpolated_to_the_ground(system):
+    sim = fly([calm_setup(system, pitch_rad=0.1)])
+    assert sim.status[0] == LANDED
+    tr = sim.trajectory(0)
+    half = system.geometry.payload_size_m / 2
+    # the container centroid is half an edge above the ground (within the tilt's effect)
+    assert tr["z"][-1] - 150.0 == pytest.approx(half, abs=0.02)
+    assert tr["t"][-1] == pytest.approx(sim.t[0])
+    assert np.all(np.diff(tr["t"]) > 0) and np.diff(tr["t"]).max() <= 0.05 + 1e-12
+    s = sim.summary(0)
+    assert s["flight_time_s"] == pytest.approx(sim.t[0])
+    assert s["touchdown_velocity_mps"][2] < -8.0
+
+
+def test_landed_drops_stay_put(system):
+    sim = Simulator(record=False)
+    sim.reset([calm_setup(system, release_u=np.array([0.0, 0.0, 400.0])), calm_setup(system)])
+    while not sim.done[0]:
+        sim.step([0, 0])
+    x_landed, t_landed = sim.X[0].copy(), sim.t[0]
+    sim.step([3, 3])
+    assert np.array_equal(sim.X[0], x_landed) and sim.t[0] == t_landed
+    assert sim.actuations[0] == 0 and sim.actuations[1] == 1
+
+
+def test_decision_interval_must_be_a_multiple_of_the_step():
+    with pytest.raises(ValueError, match="whole multiple"):
+        Simulator(physics_dt=0.03, decision_dt=1.0)
+    with pytest.raises(ValueError, match="must be > 0"):
+        Simulator(physics_dt=0.0)

@@ -1,0 +1,96 @@
+"""Mean wind profiles and Dryden turbulence statistics."""
+
+import math
+
+import numpy as np
+import pytest
+
+from chute_env.turbulence import FT, dryden_scales, dryden_step, stationary_state
+from chute_env.wind import WindProfile, mean_wind_at
+
+
+def test_table_interpolation_and_clamping():
+    w = WindProfile(np.array([100.0, 200.0]), np.array([[0.0, 2.0], [4.0, -2.0]]))
+    assert np.allclose(w(150.0), [2.0, 0.0, 0.0])
+    assert np.allclose(w(0.0), [0.0, 2.0, 0.0]) and np.allclose(w(1e4), [4.0, -2.0, 0.0])
+    z0, dz, tab = w.grid(50.0, 250.0, spacing=10.0)
+    for z in (55.0, 123.4, 199.0, 240.0):
+        assert np.allclose(mean_wind_at(z, z0, dz, tab), w(z)[:2])
+
+
+def test_power_law_profile():
+    w = WindProfile.power_law(z_ground_msl=150.0, speed_ref_mps=10.0, ref_height_agl_m=1500.0, shear_exponent=0.25,
+                              direction_ground_deg=270.0, veer_deg=30.0)
+    top = w(1650.0)
+    assert np.linalg.norm(top) == pytest.approx(10.0, rel=1e-3)
+    assert math.degrees(math.atan2(-top[0], -top[1])) % 360 == pytest.approx(300.0, abs=0.5)  # FROM 300 deg
+    low = w(160.0)
+    assert np.linalg.norm(low) == pytest.approx(10.0 * (10 / 1500) ** 0.25, rel=0.02)
+    assert low[0] > 0  # from the west: towards the east
+
+
+@pytest.mark.parametrize("bad", [
+    (np.array([0.0, 0.0]), np.zeros((2, 2))),
+    (np.array([0.0, 1.0]), np.full((2, 2), np.nan)),
+    (np.array([0.0, 1.0]), np.zeros((3, 2))),
+])
+def test_bad_profiles(bad):
+    with pytest.raises(ValueError, match="wind profile"):
+        WindProfile(*bad)
+
+
+def test_dryden_scales_follow_the_specification():
+    su, sv, sw, lu, lv, lw = dryden_scales(500 * FT, 1)  # moderate, 500 ft
+    assert lw == pytest.approx(500 * FT)
+    assert sw == pytest.approx(0.1 * 30 * 0.514444, rel=1e-6)
+    d = 0.177 + 0.000823 * 500
+    assert lu == pytest.approx(500 * FT / d**1.2) and su == pytest.approx(sw / d**0.4)
+    _, _, sw_hi, _, _, lw_hi = dryden_scales(3750 * FT, 0)
+    assert lw_hi == pytest.approx(1750 * FT) and sw_hi == pytest.approx(7.4 * FT)
+    low = dryden_scales(1000 * FT, 0)
+    mid = dryden_scales(1500 * FT, 0)
+    high = dryden_scales(2000 * FT, 0)
+    assert mid[5] == pytest.approx(0.5 * (low[5] + high[5]))
+
+
+def test_generated_gusts_have_specified_variance_and_correlation_length():
+    """Long sample: std within 10 % of sigma; u's autocorrelation at lag L is exp(-1) and its integral scale L,
+    v/w's correlation at lag L is exp(-1)/2 (Dryden), each within 10 %."""
+    rng = np.random.default_rng(7)
+    h, v_air, dt = 600.0, 8.0, 0.5
+    su, sv, sw, lu, lv, lw = dryden_scales(h, 0)
+    n = 400_000
+    noise = rng.standard_normal((n, 5))
+    state, gust = stationary_state(rng), np.zeros(3)
+    out = np.empty((n, 3))
+    for i in range(n):
+        dryden_step(state, noise[i], h, v_air, 0, dt, 0.0, gust)  # u axis north
+        out[i] = gust
+    u, v, w = out[:, 1], -out[:, 0], out[:, 2]
+    for x, s in ((u, su), (v, sv), (w, sw)):
+        assert x.std() == pytest.approx(s, rel=0.10)
+
+    def acf(x, lag):
+        return np.mean((x[:-lag] - x.mean()) * (x[lag:] - x.mean())) / x.var()
+
+    lag_u = int(round(lu / v_air / dt))
+    assert acf(u, lag_u) == pytest.approx(math.exp(-1), rel=0.10)
+    lags = np.arange(1, 8 * lag_u)
+    integral = dt * v_air * (0.5 + sum(acf(u, k) for k in lags[::4]) * 4)
+    assert integral == pytest.approx(lu, rel=0.10)
+    lag_w = int(round(lw / v_air / dt))
+    assert acf(w, lag_w) == pytest.approx(0.5 * math.exp(-1), rel=0.10)
+    assert acf(v, lag_w) == pytest.approx(0.5 * math.exp(-1), rel=0.10)
+
+
+def test_turbulence_is_seeded():
+    def draw(seed):
+        rng = np.random.default_rng(seed)
+        st, g = stationary_state(rng), np.zeros(3)
+        noise = rng.standard_normal((100, 5))
+        for i in range(100):
+            dryden_step(st, noise[i], 300.0, 8.0, 1, 0.05, 1.0, g)
+        return g.copy()
+
+    assert np.array_equal(draw(3), draw(3))
+    assert not np.array_equal(draw(3), draw(4))
