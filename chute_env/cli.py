@@ -1,4 +1,4 @@
-"""The ``chute`` command line: demo, model, simulate, bench.
+"""The ``chute`` command line: demo, model, simulate, validate, bench.
 
 Every subcommand that prints JSON keeps its keys stable (a public contract); new keys are added, never renamed.
 """
@@ -90,6 +90,23 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_validate(args) -> int:
+    from chute_env.eval.model_validation import validation_report
+
+    r = validation_report(args.drops)
+    if args.json:
+        print(json.dumps(r, indent=2))
+        return 0
+    mp, d, psd = r["mass_properties"], r["descent"], r["attitude_psd_peak"]
+    print(f"z_G {mp['z_G_m']:.2f} m (paper 20.19); I_xx {mp['I_xx']:,.0f} (453,156); I_zz {mp['I_zz']:,.1f} (1,677.3)")
+    print(f"descent rate at sea level {d['sea_level_mps']:.2f} m/s (8.0-9.0); ratio 2,600 m / sea level "
+          f"{d['ratio']:.4f} (rho^-1/2: {d['ratio_rho_pred']:.4f})")
+    print(f"roll / pitch PSD peak {psd['roll_hz']:.3f} / {psd['pitch_hz']:.3f} Hz (paper 0.109 / 0.112)")
+    print(f"yaw over a riser transition next to a vented riser {r['yaw_in_transition_deg']:.1f} deg (15-20)")
+    print(f"drive ratio one riser {r['drive_one_riser']['ratio']:.3f}, two risers {r['drive_two_risers']['ratio']:.3f}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="chute",
                                 description="Guided round cargo parachute (G-12/A-22) simulator and tools")
@@ -113,6 +130,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", required=True, help="drop-log folder to write")
     s.set_defaults(func=_cmd_simulate)
+
+    v = sub.add_parser("validate", help="measure the model against the paper's numbers (a report, not a test)")
+    v.add_argument("--json", action="store_true")
+    v.add_argument("--drops", type=int, default=16, help="Monte Carlo drops for the attitude spectra (default 16)")
+    v.set_defaults(func=_cmd_validate)
 
     b = sub.add_parser("bench", help="time a single drop and a batch of drops")
     b.add_argument("--json", action="store_true")

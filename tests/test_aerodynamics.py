@@ -71,39 +71,10 @@ def test_canopy_moment_is_axisymmetric_and_restoring(system):
     assert abs(wdot_roll[1]) < 1e-12
 
 
-def _steady_drive(system, action):
-    sim = fly([calm_setup(system, release_u=np.array([0.0, 0.0, 3150.0]))], actions=action, until=70.0)
-    tr = sim.trajectory(0)
-    m = tr["t"] > 45.0
-    vh = np.array([tr["vx"][m].mean(), tr["vy"][m].mean()])
-    return vh, -tr["vz"][m].mean()
-
-
-def test_riser_drive_ratio_and_direction(system):
-    """Steady horizontal air-relative speed / descent rate with one riser vented ~ drive_ratio; the push is away
-    from the vented riser (riser 1 at azimuth 45 deg, heading north: drive towards 225 deg)."""
-    vh1, vd1 = _steady_drive(system, 1)
-    ratio1 = np.linalg.norm(vh1) / vd1
-    assert 0.25 <= ratio1 <= 0.4
-    assert ratio1 == pytest.approx(system.control.drive_ratio, rel=0.15)
-    heading = math.degrees(math.atan2(vh1[0], vh1[1])) % 360
-    assert heading == pytest.approx(225.0, abs=5.0)
-    vh2, vd2 = _steady_drive(system, 5)  # risers 1 and 2 vented: drive towards 270 deg (west)
-    assert np.linalg.norm(vh2) / vd2 > 1.3 * ratio1
-    assert math.degrees(math.atan2(vh2[0], vh2[1])) % 360 == pytest.approx(270.0, abs=5.0)
-
-
-def test_yaw_during_riser_transition_with_adjacent_vented(system):
-    """Riser 2 vents while riser 1 is already vented: 15-20 deg of yaw over the 4.5 s transition (paper, Fig. 9)."""
-    sim = fly([calm_setup(system, release_u=np.array([0.0, 0.0, 3150.0]))], actions=lambda t: 1 if t < 30 else 5,
-              until=36.0)
-    tr = sim.trajectory(0)
-    t, yaw = tr["t"], np.unwrap(tr["yaw"])
-    i0, i1 = np.searchsorted(t, 30.0), np.searchsorted(t, 30.0 + system.control.transition_time_s)
-    assert tr["l2"][i0] == pytest.approx(0.0) and tr["l2"][i1] == pytest.approx(1.0)
-    assert 15.0 <= abs(math.degrees(yaw[i1] - yaw[i0])) <= 20.0
-    # a symmetric pair from neutral produces no net asymmetry moment
+def test_symmetric_pair_from_neutral_has_no_yaw_asymmetry():
     assert yaw_asymmetry_coefficient(np.array([0.5, 0.5, 0.0, 0.0]), 1e-3) == pytest.approx(0.0)
+    assert yaw_asymmetry_coefficient(np.array([1.0, 0.5, 0.0, 0.0]), 1e-3) > 0.0
+    assert yaw_asymmetry_coefficient(np.array([0.0, 0.5, 1.0, 0.0]), 1e-3) < 0.0
 
 
 def test_yaw_damping_is_not_stiff(system):

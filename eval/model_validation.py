@@ -1,0 +1,89 @@
+"""The model against the paper's and the field's numbers: a report that measures, for ``chute validate``.
+
+Each function flies the simulator and returns what it measured; the acceptance tests assert on the same
+measurements with the tolerances the issue states.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.signal import welch
+
+from chute_env.agents import make_controller
+from chute_env.atmosphere import density
+from chute_env.mass_properties import compute_mass_properties
+from chute_env.params import SystemParams
+from chute_env.rollout import run_scenario
+from chute_env.scenario import load_scenario
+from chute_env.simulator import DropSetup, Simulator
+from chute_env.wind import WindProfile
+
+
+def _fly(system, actions, until, *, z_ground=150.0, release_agl=1500.0) -> dict:
+    setup = DropSetup(system=system, wind=WindProfile.uniform(0.0, 0.0), z_ground_msl=z_ground,
+                      release_u=np.array([0.0, 0.0, z_ground + release_agl]))
+    sim = Simulator()
+    sim.reset([setup])
+    while not sim.done[0] and (until is None or sim.t[0] < until - 1e-9):
+        sim.step([actions(sim.t[0])])
+    return sim.trajectory(0)
+
+
+def descent_rates(system: SystemParams) -> dict:
+    """Calm-air descent rate near sea level and at 2,600 m, with the rho^-1/2 prediction of their ratio."""
+    tr = _fly(system, lambda t: 0, None, z_ground=0.0, release_agl=3000.0)
+    low = (tr["z"] < 150.0) & (tr["z"] > 50.0)
+    high = (tr["z"] < 2700.0) & (tr["z"] > 2500.0)
+    v_sl, v_hi = -tr["vz"][low].mean(), -tr["vz"][high].mean()
+    return {"sea_level_mps": float(v_sl), "at_2600m_mps": float(v_hi), "ratio": float(v_hi / v_sl),
+            "ratio_rho_pred": math.sqrt(density(100.0) / density(2600.0))}
+
+
+def attitude_psd_peaks(n_drops: int = 16, disturbance_deg: float = 3.0) -> dict:
+    """Peak frequency (Hz) of the Monte Carlo mean Welch spectrum of roll and pitch, uncontrolled default drops."""
+    scen = load_scenario("default", {"release": {"roll_deg": disturbance_deg, "pitch_deg": disturbance_deg}})
+    sim = run_scenario(scen, make_controller("none"), list(range(n_drops)))
+    out = {}
+    for channel in ("roll", "pitch"):
+        spectra = []
+        for i in range(n_drops):
+            tr = sim.trajectory(i)
+            fs = 1.0 / (tr["t"][2] - tr["t"][1])
+            f, p = welch(tr[channel], fs=fs, nperseg=1024, nfft=8192, detrend="linear")
+            spectra.append(p)
+        out[f"{channel}_hz"] = float(f[np.argmax(np.mean(spectra, axis=0))])
+    return out
+
+
+def yaw_in_transition(system: SystemParams) -> float:
+    """Yaw (deg) accrued while riser 2 vents with riser 1 already vented, over the transition time."""
+    tr = _fly(system, lambda t: 1 if t < 30 else 5, 30.0 + system.control.transition_time_s + 1.0, release_agl=3000)
+    t, yaw = tr["t"], np.unwrap(tr["yaw"])
+    i0, i1 = np.searchsorted(t, 30.0), np.searchsorted(t, 30.0 + system.control.transition_time_s)
+    return float(math.degrees(yaw[i1] - yaw[i0]))
+
+
+def drive(system: SystemParams, action: int) -> dict:
+    """Steady horizontal air-relative speed over descent rate, and its direction (deg from north), in calm air."""
+    tr = _fly(system, lambda t: action, 70.0, release_agl=3000.0)
+    m = tr["t"] > 45.0
+    vx, vy, vd = tr["vx"][m].mean(), tr["vy"][m].mean(), -tr["vz"][m].mean()
+    return {"ratio": float(math.hypot(vx, vy) / vd), "direction_deg": float(math.degrees(math.atan2(vx, vy)) % 360)}
+
+
+def validation_report(n_drops: int = 16) -> dict:
+    system = SystemParams.default()
+    mp = compute_mass_properties(system)
+    return {
+        "mass_properties": {"z_G_m": mp.z_g_m, "I_xx": mp.i_xx, "I_zz": mp.i_zz,
+                            "paper": {"z_G_m": 20.19, "I_xx": 453156.13, "I_zz": 1677.30}},
+        "descent": descent_rates(system) | {"expected_sea_level_mps": [8.0, 9.0]},
+        "attitude_psd_peak": attitude_psd_peaks(n_drops) | {"paper_roll_hz": 0.109, "paper_pitch_hz": 0.112},
+        "yaw_in_transition_deg": yaw_in_transition(system),
+        "yaw_expected_deg": [15.0, 20.0],
+        "drive_one_riser": drive(system, 1),
+        "drive_two_risers": drive(system, 5),
+        "drive_ratio_parameter": system.control.drive_ratio,
+    }
