@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from chute_env.actuators import N_ACTIONS, action_drive_direction_b
+from chute_env.actuators import N_ACTIONS, drive_vectors_u
 from chute_env.agents.base import Controller, register
 from chute_env.observation import OBS_INDEX
-
-_DRIVE_B = np.array([action_drive_direction_b(a) for a in range(N_ACTIONS)])  # (9, 3) body drive directions
 
 
 @register
@@ -41,16 +39,6 @@ class RandomControl(Controller):
         return self._a.copy()
 
 
-def drive_directions_u(cos_yaw: np.ndarray, sin_yaw: np.ndarray) -> np.ndarray:
-    """ENU drive directions (N, 9, 2) of every action at headings given by cos/sin of yaw.
-
-    A body horizontal vector (b_x, b_y) at heading psi points (east, north) = (b_x sin + b_y cos, b_x cos - b_y sin).
-    """
-    bx, by = _DRIVE_B[None, :, 0], _DRIVE_B[None, :, 1]
-    c, s = cos_yaw[:, None], sin_yaw[:, None]
-    return np.stack([bx * s + by * c, bx * c - by * s], axis=-1)
-
-
 @register
 class PointingControl(Controller):
     """Predict the landing point by straight-line extrapolation of the ground velocity over the time to go and
@@ -72,7 +60,8 @@ class PointingControl(Controller):
         miss = o[:, [OBS_INDEX["dx"], OBS_INDEX["dy"]]] + o[:, [OBS_INDEX["vx"], OBS_INDEX["vy"]]] * t_go[:, None]
         dist = np.linalg.norm(miss, axis=1)
         want = -miss / np.maximum(dist, 1e-9)[:, None]
-        drive = drive_directions_u(o[:, OBS_INDEX["cos_yaw"]], o[:, OBS_INDEX["sin_yaw"]])
+        drive = drive_vectors_u(o[:, OBS_INDEX["cos_yaw"]], o[:, OBS_INDEX["sin_yaw"]])
+        drive /= np.maximum(np.linalg.norm(drive, axis=-1, keepdims=True), 1e-12)
         score = np.einsum("nak,nk->na", drive, want)
         score[:, 0] = -np.inf
         act = np.argmax(score, axis=1)

@@ -97,3 +97,20 @@ def relative_length(p: float) -> float:
 def riser_length_m(lbar, l_min: float = 5.80, l_max: float = 7.62):
     """Absolute PMA length (m) from relative length: l = l_min + l-bar (l_max - l_min)."""
     return l_min + np.asarray(lbar) * (l_max - l_min)
+
+
+# Relative steady drive of each action, a pair = 1 (it drives sqrt 2 harder than one riser).
+ACTION_STRENGTH = np.array([0.0] + [1.0 / math.sqrt(2.0)] * 4 + [1.0] * 4)
+
+
+def drive_vectors_u(cos_yaw, sin_yaw, riser_azimuth_deg: float = 45.0) -> np.ndarray:
+    """Strength-scaled steady drive vectors (east, north) of all 9 actions at headings psi, shape (N, 9, 2).
+
+    A body horizontal vector (b_x, b_y) at heading psi points (east, north) = (b_x sin + b_y cos, b_x cos - b_y sin).
+    """
+    d = np.array([action_drive_direction_b(a, riser_azimuth_deg) for a in range(N_ACTIONS)])[:, :2]
+    d = d * ACTION_STRENGTH[:, None]
+    c = np.atleast_1d(np.asarray(cos_yaw, dtype=float))[:, None]
+    s = np.atleast_1d(np.asarray(sin_yaw, dtype=float))[:, None]
+    bx, by = d[None, :, 0], d[None, :, 1]
+    return np.stack([bx * s + by * c, bx * c - by * s], axis=-1)

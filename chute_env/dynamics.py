@@ -46,7 +46,7 @@ from chute_env.atmosphere import air_density
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.params import SystemParams
 from chute_env.turbulence import dryden_step
-from chute_env.wind import mean_wind_at
+from chute_env.wind import mean_wind_at, thermal_vertical_wind
 
 G_EARTH = 9.80665
 
@@ -109,13 +109,20 @@ def _r_ub(q: np.ndarray, r: np.ndarray) -> None:
     r[2, 2] = -(1.0 - s * (x * x + y * y))
 
 
+@njit(cache=True, inline="always")
+def wind_u(x, gust_u, env, wtab, therm) -> tuple[float, float, float]:
+    """Air velocity (m/s, ENU) at the body origin: mean profile + thermal columns + gust."""
+    wx, wy = mean_wind_at(x[2], env[E_WZ0], env[E_WDZ], wtab)
+    wz = thermal_vertical_wind(x[0], x[1], x[2] - env[E_ZGROUND], therm)
+    return wx + gust_u[0], wy + gust_u[1], wz + gust_u[2]
+
+
 @njit(cache=True)
-def state_derivative(x, lbar, gust_u, sp, env, wtab, r, out) -> None:
+def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, r, out) -> None:
     """dx/dt of the 13-state model into ``out``; ``r`` is 3x3 scratch for R_ub. See the module docstring."""
     _r_ub(x[3:7], r)
     rho = air_density(x[2], env[E_DT], int(env[E_ATM]))
-    wx, wy = mean_wind_at(x[2], env[E_WZ0], env[E_WDZ], wtab)
-    wu0, wu1, wu2 = wx + gust_u[0], wy + gust_u[1], gust_u[2]
+    wu0, wu1, wu2 = wind_u(x, gust_u, env, wtab, therm)
     # Wind in {b} (Eq. 20): v_w_b = R_ub^T w_u
     vw0 = r[0, 0] * wu0 + r[1, 0] * wu1 + r[2, 0] * wu2
     vw1 = r[0, 1] * wu0 + r[1, 1] * wu1 + r[2, 1] * wu2
@@ -212,32 +219,33 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, r, out) -> None:
     out[6] = 0.5 * (qw * rr + qx * q - qy * p)
 
 
-def derivative(x, sp, env, wtab, lbar=None, gust_u=None) -> np.ndarray:
+def derivative(x, sp, env, wtab, lbar=None, gust_u=None, therm=None) -> np.ndarray:
     """Python entry to :func:`state_derivative`: dx/dt (13,) for a state x (13,) (tests, identification)."""
     out = np.empty(NX)
     lbar = np.zeros(4) if lbar is None else np.asarray(lbar, dtype=float)
     gust_u = np.zeros(3) if gust_u is None else np.asarray(gust_u, dtype=float)
-    state_derivative(np.asarray(x, dtype=float), lbar, gust_u, sp, env, wtab, np.empty((3, 3)), out)
+    therm = np.zeros((0, 4)) if therm is None else np.asarray(therm, dtype=float)
+    state_derivative(np.asarray(x, dtype=float), lbar, gust_u, sp, env, wtab, therm, np.empty((3, 3)), out)
     return out
 
 
 @njit(cache=True)
-def rk4_step(x, l0, l1, l2, gust_u, sp, env, wtab, h, work, r) -> None:
+def rk4_step(x, l0, l1, l2, gust_u, sp, env, wtab, therm, h, work, r) -> None:
     """One classical RK4 step of size h (s) in place; riser lengths l0, l1, l2 at t, t + h/2, t + h.
 
     work: scratch (5, 13). The gust is held over the step. The quaternion is renormalised after the step.
     """
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
-    state_derivative(x, l0, gust_u, sp, env, wtab, r, k1)
+    state_derivative(x, l0, gust_u, sp, env, wtab, therm, r, k1)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k1[i]
-    state_derivative(xt, l1, gust_u, sp, env, wtab, r, k2)
+    state_derivative(xt, l1, gust_u, sp, env, wtab, therm, r, k2)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k2[i]
-    state_derivative(xt, l1, gust_u, sp, env, wtab, r, k3)
+    state_derivative(xt, l1, gust_u, sp, env, wtab, therm, r, k3)
     for i in range(NX):
         xt[i] = x[i] + h * k3[i]
-    state_derivative(xt, l2, gust_u, sp, env, wtab, r, k4)
+    state_derivative(xt, l2, gust_u, sp, env, wtab, therm, r, k4)
     for i in range(NX):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     n = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
@@ -253,10 +261,10 @@ def payload_bottom_height(x, zbot: float, z_ground: float) -> float:
 
 
 @njit(cache=True)
-def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub, rec, nrec) -> None:
+def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h, nsub, rec, nrec) -> None:
     """Advance drop i by nsub RK4 steps of h (s): turbulence, PMA pressures, ground contact, divergence."""
     x = X[i]
-    sp, env, wtab = SP[i], ENV[i], WTAB[i]
+    sp, env, wtab, therm = SP[i], ENV[i], WTAB[i], THERM[i]
     work = np.empty((5, NX))
     r = np.empty((3, 3))
     x_prev = np.empty(NX)
@@ -283,7 +291,7 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub,
             l2[kk] = relative_length(P[i, kk])
         x_prev[:] = x
         hb0 = payload_bottom_height(x, sp[P_ZBOT], env[E_ZGROUND])
-        rk4_step(x, l0, l1, l2, gust, sp, env, wtab, h, work, r)
+        rk4_step(x, l0, l1, l2, gust, sp, env, wtab, therm, h, work, r)
         finite = True
         for j in range(NX):
             if not math.isfinite(x[j]):
@@ -311,10 +319,7 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub,
             n = nrec[i]
             rec[i, n, :NX] = x
             rec[i, n, NX:NX + 4] = l2
-            wx, wy = mean_wind_at(x[2], env[E_WZ0], env[E_WDZ], wtab)
-            rec[i, n, NX + 4] = wx + gust[0]
-            rec[i, n, NX + 5] = wy + gust[1]
-            rec[i, n, NX + 6] = gust[2]
+            rec[i, n, NX + 4], rec[i, n, NX + 5], rec[i, n, NX + 6] = wind_u(x, gust, env, wtab, therm)
             nrec[i] = n + 1
         if landed:
             status[i] = LANDED
@@ -322,16 +327,16 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub,
 
 
 @njit(cache=True, parallel=True)
-def advance_batch(X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub, rec, nrec) -> None:
+def advance_batch(X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h, nsub, rec, nrec) -> None:
     """advance_one for every flying drop, in parallel threads (one compiled kernel for any batch size)."""
     for i in prange(X.shape[0]):
         if status[i] == FLYING:
-            advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub, rec, nrec)
+            advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h, nsub, rec, nrec)
 
 
 @njit(cache=True)
-def advance_serial(X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub, rec, nrec) -> None:
+def advance_serial(X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h, nsub, rec, nrec) -> None:
     """The same as advance_batch on one thread (lower overhead for a single drop)."""
     for i in range(X.shape[0]):
         if status[i] == FLYING:
-            advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, noise, h, nsub, rec, nrec)
+            advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h, nsub, rec, nrec)

@@ -1,7 +1,8 @@
 """What a real airdrop system knows, as one float vector: GPS/IMU-like state and the dropsonde forecast.
 
 Never the true wind or gusts. One row per drop; ``OBSERVATION_FIELDS`` documents every element and gives the
-bounds of the Gymnasium Box.
+bounds of the Gymnasium Box. The forecast drift is what the system's own planner computes from its forecast:
+the horizontal distance an unsteered canopy would still drift from the current altitude to the ground.
 """
 
 from __future__ import annotations
@@ -10,7 +11,9 @@ import math
 
 import numpy as np
 
+from chute_env.atmosphere import ATMOSPHERE_MODELS, air_density
 from chute_env.frames import quat_to_euler
+from chute_env.simulator import payload_state_u, steady_descent_rate
 
 # (name, unit, frame, low, high, meaning)
 OBSERVATION_FIELDS = (
@@ -33,27 +36,61 @@ OBSERVATION_FIELDS = (
     ("l4", "-", "riser", 0.0, 1.0, "relative length of riser 4"),
     ("forecast_wx", "m/s", "ENU", -100.0, 100.0, "forecast wind at the current altitude, east"),
     ("forecast_wy", "m/s", "ENU", -100.0, 100.0, "forecast wind at the current altitude, north"),
+    ("forecast_drift_x", "m", "ENU", -50000.0, 50000.0, "forecast drift from here to the ground, east"),
+    ("forecast_drift_y", "m", "ENU", -50000.0, 50000.0, "forecast drift from here to the ground, north"),
 )
 OBS_INDEX = {f[0]: i for i, f in enumerate(OBSERVATION_FIELDS)}
 OBS_LOW = np.array([f[3] for f in OBSERVATION_FIELDS], dtype=np.float32)
 OBS_HIGH = np.array([f[4] for f in OBSERVATION_FIELDS], dtype=np.float32)
 N_OBS = len(OBSERVATION_FIELDS)
+FORECAST_SPACING_M = 10.0
 
 
-def observe(sim, forecasts, target_xy: np.ndarray) -> np.ndarray:
-    """Observation rows (N, N_OBS) float64 for all drops of a Simulator; ``forecasts``: one WindProfile each."""
-    n = sim.n
-    obs = np.empty((n, N_OBS))
-    target_xy = np.broadcast_to(np.asarray(target_xy, dtype=float), (n, 2))
-    for i in range(n):
-        pos, vel = sim.payload_position_velocity_u(sim.X[i], i)
-        obs[i, 0:2] = pos[0, :2] - target_xy[i]
-        obs[i, 2] = pos[0, 2] - sim.setups[i].z_ground_msl
-        obs[i, 3:6] = vel[0]
-        obs[i, 17:19] = forecasts[i](pos[0, 2])[:2]
+class ForecastTables:
+    """Per-drop forecast wind and forecast drift to the ground on uniform grids of height above ground."""
+
+    def __init__(self, n: int, n_grid: int = 2) -> None:
+        self.table = np.zeros((n, n_grid, 4))  # wx, wy, drift_x, drift_y at h = k * spacing
+
+    def set(self, i: int, forecast, setup) -> None:
+        """Tabulate drop i's forecast from its ground to 500 m above its release."""
+        top = setup.release_u[2] - setup.z_ground_msl + 500.0
+        n = int(math.ceil(top / FORECAST_SPACING_M)) + 1
+        if n > self.table.shape[1]:
+            grow = np.repeat(self.table[:, -1:], n - self.table.shape[1], axis=1)
+            self.table = np.concatenate([self.table, grow], axis=1)
+        n = self.table.shape[1]
+        h = FORECAST_SPACING_M * np.arange(n)
+        z = setup.z_ground_msl + h
+        w = forecast(z)[:, :2]
+        model = ATMOSPHERE_MODELS[setup.atmosphere]
+        vd = np.array([steady_descent_rate(setup.system, air_density(zz, setup.temperature_offset_k, model))
+                       for zz in z[::10]])
+        vd = np.interp(h, h[::10], vd)
+        rate = w / vd[:, None]  # drift per metre of descent
+        drift = np.concatenate([[[0.0, 0.0]], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * FORECAST_SPACING_M, axis=0)])
+        self.table[i] = np.concatenate([w, drift], axis=1)
+
+    def lookup(self, h_agl: np.ndarray) -> np.ndarray:
+        """(N, 4) [wx, wy, drift_x, drift_y] at heights h_agl (N,), linear between grid nodes."""
+        s = np.clip(h_agl / FORECAST_SPACING_M, 0.0, self.table.shape[1] - 1.000001)
+        k = s.astype(int)
+        f = (s - k)[:, None]
+        rows = np.arange(len(h_agl))
+        return self.table[rows, k] * (1 - f) + self.table[rows, k + 1] * f
+
+
+def observe(sim, forecasts: ForecastTables, target_xy: np.ndarray) -> np.ndarray:
+    """Noise-free observation rows (N, N_OBS) float64 for all drops of a Simulator."""
+    obs = np.empty((sim.n, N_OBS))
+    pos, vel = payload_state_u(sim.X, sim.z_payload)
+    obs[:, 0:2] = pos[:, :2] - target_xy
+    obs[:, 2] = pos[:, 2] - sim.ENV[:, 0]
+    obs[:, 3:6] = vel
     eul = quat_to_euler(sim.X[:, 3:7])
     obs[:, 6], obs[:, 7] = eul[:, 0], eul[:, 1]
     obs[:, 8], obs[:, 9] = np.cos(eul[:, 2]), np.sin(eul[:, 2])
     obs[:, 10:13] = sim.X[:, 10:13]
     obs[:, 13:17] = sim.lbar
+    obs[:, 17:21] = forecasts.lookup(obs[:, 2])
     return np.clip(obs, OBS_LOW, OBS_HIGH)

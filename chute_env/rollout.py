@@ -8,25 +8,27 @@ import numpy as np
 
 from chute_env import __version__
 from chute_env.droplog import resample, write_drop_log
+from chute_env.episodes import sample_episode
 from chute_env.mass_properties import compute_mass_properties
-from chute_env.observation import observe
-from chute_env.scenario import Scenario, build_setup
+from chute_env.observation import ForecastTables, observe
+from chute_env.scenario import Scenario
 from chute_env.simulator import Simulator
 
 
 def run_scenario(scenario: Scenario, controller, seeds, *, record: bool = True) -> Simulator:
-    """Fly one drop per seed of ``scenario`` (batched) under ``controller`` until all land or time runs out."""
+    """Fly one episode per seed of ``scenario`` (batched) under ``controller`` until all land or time runs out."""
     seeds = [int(s) for s in np.atleast_1d(seeds)]
-    setups = [build_setup(scenario, np.random.default_rng(s)) for s in seeds]
+    episodes = [sample_episode(scenario, np.random.default_rng(s)) for s in seeds]
     sim = Simulator(physics_dt=scenario.sim.physics_dt_s, decision_dt=scenario.sim.decision_dt_s,
                     record=record, max_time_s=scenario.sim.max_time_s)
-    sim.reset(setups)
+    sim.reset([e.setup for e in episodes])
+    tables = ForecastTables(len(seeds))
+    for i, e in enumerate(episodes):
+        tables.set(i, e.forecast, e.setup)
+    target = np.array([e.target_xy for e in episodes])
     controller.reset(seeds[0])
-    forecasts = [s.wind for s in setups]
-    target = np.asarray(scenario.drop_zone.target_m, dtype=float)
     while not np.all(sim.done | sim.truncated):
-        actions = controller.act_batch(observe(sim, forecasts, target))
-        sim.step(actions)
+        sim.step(controller.act_batch(observe(sim, tables, target)))
     return sim
 
 

@@ -6,16 +6,13 @@ load: unknown keys and out-of-range values are errors that name the file, the fi
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from chute_env.atmosphere import ATMOSPHERE_MODELS, air_density
 from chute_env.params import ConfigError, SystemParams, _Frozen, deep_merge, read_yaml, validate_model
-from chute_env.simulator import DropSetup, steady_descent_rate
 from chute_env.wind import WindProfile
 
 REPO_CONFIGS = Path(__file__).resolve().parent.parent / "configs"
@@ -98,6 +95,92 @@ class SimConfig(_Frozen):
         return self
 
 
+Range = tuple[float, float]
+
+
+def _check_range(name: str, r: Range | None, lo: float, hi: float) -> None:
+    if r is not None and not (lo <= r[0] <= r[1] <= hi):
+        raise ValueError(f"{name} = {list(r)}: need lo <= hi within [{lo}, {hi}]")
+
+
+class RandomizeConfig(_Frozen):
+    """Per-episode randomisation: each field is a uniform [lo, hi] range, or null to keep the scenario value."""
+
+    release_altitude_agl_m: Range | None = None
+    release_offset_radius_m: Range | None = None  # offset from the release point, at a uniform random bearing
+    heading_deg: Range | None = None
+    payload_mass_kg: Range | None = None
+    wind_speed_ref_mps: Range | None = None
+    wind_direction_ground_deg: Range | None = None
+    wind_veer_deg: Range | None = None
+    wind_shear_exponent: Range | None = None
+    temperature_offset_k: Range | None = None
+    drop_zone_elevation_m: Range | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> RandomizeConfig:
+        limits = {"release_altitude_agl_m": (50, 10000), "release_offset_radius_m": (0, 20000),
+                  "heading_deg": (-360, 720), "payload_mass_kg": (1, 10000), "wind_speed_ref_mps": (0, 60),
+                  "wind_direction_ground_deg": (-360, 720), "wind_veer_deg": (-180, 180),
+                  "wind_shear_exponent": (0, 1), "temperature_offset_k": (-50, 50),
+                  "drop_zone_elevation_m": (-500, 5000)}
+        for name, (lo, hi) in limits.items():
+            _check_range(name, getattr(self, name), lo, hi)
+        return self
+
+
+class ForecastConfig(_Frozen):
+    """Forecast (dropsonde) error: a constant bias per component plus an altitude-correlated random error."""
+
+    bias_std_mps: float = Field(0.0, ge=0.0, le=20.0)
+    random_std_mps: float = Field(0.0, ge=0.0, le=20.0)
+    correlation_m: float = Field(500.0, gt=0.0, le=20000.0)
+    spacing_m: float = Field(50.0, gt=0.0, le=1000.0, description="altitude spacing of the forecast table")
+
+
+class ThermalConfig(_Frozen):
+    """Thermal (w > 0) and downdraft (w < 0) columns placed at random near the target."""
+
+    count: tuple[int, int] = (0, 0)
+    radius_m: Range = (150.0, 400.0)
+    peak_mps: Range = (-2.0, 3.0)
+    placement_radius_m: float = Field(1500.0, ge=0.0, le=20000.0)
+
+    @model_validator(mode="after")
+    def _check(self) -> ThermalConfig:
+        if not 0 <= self.count[0] <= self.count[1] <= 8:
+            raise ValueError(f"count = {list(self.count)}: need 0 <= lo <= hi <= 8")
+        _check_range("radius_m", self.radius_m, 1.0, 5000.0)
+        _check_range("peak_mps", self.peak_mps, -10.0, 10.0)
+        return self
+
+
+class ObservationConfig(_Frozen):
+    """Sensor noise (standard deviations) and latency of the observation."""
+
+    position_noise_m: float = Field(0.0, ge=0.0, le=100.0)
+    velocity_noise_mps: float = Field(0.0, ge=0.0, le=10.0)
+    attitude_noise_rad: float = Field(0.0, ge=0.0, le=0.5)
+    rate_noise_radps: float = Field(0.0, ge=0.0, le=1.0)
+    latency_steps: int = Field(0, ge=0, le=10, description="observations arrive this many decisions late")
+
+
+class RewardConfig(_Frozen):
+    """Reward terms (see chute_env.envs.core): shaping by progress of the forecast-predicted landing point towards
+    the target, terminal miss, success bonus and a cost per riser command change."""
+
+    progress_weight: float = Field(1.0, ge=0.0, le=100.0)
+    miss_weight: float = Field(1.0, ge=0.0, le=100.0)
+    success_bonus: float = Field(1.0, ge=0.0, le=100.0)
+    actuation_cost: float = Field(0.01, ge=0.0, le=10.0)
+    distance_scale_m: float = Field(100.0, gt=0.0, le=10000.0)
+
+
+class EpisodeConfig(_Frozen):
+    success_radius_m: float = Field(50.0, gt=0.0, le=10000.0)
+    time_limit_s: float = Field(900.0, gt=0.0, le=10000.0)
+
+
 class Scenario(_Frozen):
     name: str = "unnamed"
     description: str = ""
@@ -108,6 +191,12 @@ class Scenario(_Frozen):
     wind: WindConfig = WindConfig()
     turbulence: TurbulenceConfig = TurbulenceConfig()
     sim: SimConfig = SimConfig()
+    randomize: RandomizeConfig = RandomizeConfig()
+    forecast: ForecastConfig = ForecastConfig()
+    thermals: ThermalConfig = ThermalConfig()
+    observation: ObservationConfig = ObservationConfig()
+    reward: RewardConfig = RewardConfig()
+    episode: EpisodeConfig = EpisodeConfig()
 
 
 def scenario_dirs() -> list[Path]:
@@ -139,39 +228,3 @@ def load_scenario(name_or_path: str | Path, overrides: dict | None = None) -> Sc
     if overrides:
         data = deep_merge(data, overrides)
     return validate_model(Scenario, data, source=str(path))
-
-
-def carp_offset(system: SystemParams, wind: WindProfile, *, z_ground_msl: float, altitude_agl_m: float,
-                temperature_offset_k: float = 0.0, atmosphere: str = "isa", dz: float = 5.0) -> np.ndarray:
-    """Horizontal drift (m, ENU) of an unsteered drop from altitude_agl_m to the ground.
-
-    The computed air release point is target - drift: sum over altitude slices of w(z) dz / V_d(z), with the
-    steady descent rate V_d at the local density.
-    """
-    z = z_ground_msl + np.arange(0.0, altitude_agl_m, dz) + 0.5 * dz
-    model = ATMOSPHERE_MODELS[atmosphere]
-    vd = np.array([steady_descent_rate(system, air_density(zz, temperature_offset_k, model)) for zz in z])
-    w = wind(z)[:, :2]
-    return (w * (dz / vd)[:, None]).sum(axis=0)
-
-
-def build_setup(scenario: Scenario, rng: np.random.Generator, *, forecast: WindProfile | None = None) -> DropSetup:
-    """The DropSetup of a scenario; the release point is planned with ``forecast`` (default: the true mean wind)."""
-    dz = scenario.drop_zone
-    wind = scenario.wind.profile(dz.elevation_m)
-    rel = scenario.release
-    target = np.asarray(dz.target_m, dtype=float)
-    start = target + np.asarray(rel.offset_m, dtype=float)
-    if rel.at_carp:
-        start = start - carp_offset(scenario.system, forecast or wind, z_ground_msl=dz.elevation_m,
-                                    altitude_agl_m=rel.altitude_agl_m,
-                                    temperature_offset_k=scenario.atmosphere.temperature_offset_k,
-                                    atmosphere=scenario.atmosphere.model)
-    return DropSetup(
-        system=scenario.system, wind=wind,
-        release_u=np.array([start[0], start[1], dz.elevation_m + rel.altitude_agl_m]),
-        z_ground_msl=dz.elevation_m, heading_rad=math.radians(rel.heading_deg),
-        roll_rad=math.radians(rel.roll_deg), pitch_rad=math.radians(rel.pitch_deg),
-        temperature_offset_k=scenario.atmosphere.temperature_offset_k, atmosphere=scenario.atmosphere.model,
-        turbulence=scenario.turbulence.severity, rng=rng,
-    )

@@ -49,6 +49,7 @@ class DropSetup:
     atmosphere: str = "isa"
     turbulence: str = "none"
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
+    thermals: np.ndarray | None = None  # (K, 4): x_c (m E), y_c (m N), radius (m), w_peak (m/s, up > 0)
     gravity: bool = True
     aerodynamics: bool = True
 
@@ -60,6 +61,11 @@ class DropSetup:
         self.release_u = np.asarray(self.release_u, dtype=float)
         if self.release_u.shape != (3,) or not np.all(np.isfinite(self.release_u)):
             raise ValueError(f"release_u {self.release_u!r}: need three finite coordinates (m)")
+        if self.thermals is not None:
+            th = np.asarray(self.thermals, dtype=float).reshape(-1, 4)
+            if not np.all(np.isfinite(th)) or np.any(th[:, 2] <= 0):
+                raise ValueError(f"thermals {th.tolist()}: rows [x, y, radius > 0, w_peak], all finite")
+            self.thermals = th
         for name in ("velocity_u", "omega_b"):
             v = getattr(self, name)
             if v is not None and (np.shape(v) != (3,) or not np.all(np.isfinite(v))):
@@ -87,6 +93,16 @@ def initial_state(setup: DropSetup) -> np.ndarray:
         v_u = np.asarray(setup.velocity_u, dtype=float)
     omega = np.zeros(3) if setup.omega_b is None else np.asarray(setup.omega_b, dtype=float)
     return np.concatenate([setup.release_u, q, r_ub.T @ v_u, omega])
+
+
+def payload_state_u(x: np.ndarray, z_payload: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Container centroid position (m) and velocity (m/s), ENU, for states x (M, 13) and centroid z_b (M,)."""
+    r = r_ub_batch(x[:, 3:7])
+    arm_b = np.zeros((len(x), 3))
+    arm_b[:, 2] = z_payload
+    pos = x[:, :3] + np.einsum("nij,nj->ni", r, arm_b)
+    vel_b = x[:, 7:10] + np.cross(x[:, 10:13], arm_b)
+    return pos, np.einsum("nij,nj->ni", r, vel_b)
 
 
 def _wind_span(setup: DropSetup) -> tuple[float, float]:
@@ -137,42 +153,60 @@ class Simulator:
         if not setups:
             raise ValueError("reset: need at least one DropSetup")
         n = self.n = len(setups)
-        self.setups = setups
-        packed: dict = {}
+        self.setups = list(setups)
+        self._packed: dict = {}
         self.SP = np.empty((n, dyn.NP))
         self.ENV = np.empty((n, dyn.NE))
-        nw = max(wind_table_size(s) for s in setups)
-        self.WTAB = np.empty((n, nw, 2))
+        self.WTAB = np.empty((n, max(wind_table_size(s) for s in setups), 2))
+        self.THERM = np.zeros((n, max([1] + [len(s.thermals) for s in setups if s.thermals is not None]), 4))
         self.X = np.empty((n, dyn.NX))
-        self.z_payload = np.array([compute_mass_properties(s.system).components[3].z_m for s in setups])
+        self.z_payload = np.empty(n)
         self.TURB = np.zeros((n, N_TURB_STATE))
-        for i, s in enumerate(setups):
-            key = (s.system, s.gravity, s.aerodynamics)
-            if key not in packed:
-                packed[key] = dyn.pack_system(s.system, gravity=s.gravity, aerodynamics=s.aerodynamics)
-            self.SP[i] = packed[key]
-            self.ENV[i], self.WTAB[i] = pack_environment(s, nw)
-            self.X[i] = initial_state(s)
-            if SEVERITY[s.turbulence] >= 0:
-                self.TURB[i] = stationary_state(s.rng)
         self.P = np.ones((n, 4))  # all risers pressurized at release
         self.target = np.ones((n, 4))
         self.status = np.zeros(n, dtype=np.int64)
         self.t = np.zeros(n)
         self.actions = np.zeros(n, dtype=np.int64)
         self.actuations = np.zeros(n, dtype=np.int64)
-        self._turbulent = np.array([SEVERITY[s.turbulence] >= 0 for s in setups])
+        self._turbulent = np.zeros(n, dtype=bool)
         self._rec = np.zeros((n, self.nsub if self.record else 0, dyn.NREC))
         self._nrec = np.zeros(n, dtype=np.int64)
         self._noise = np.zeros((n, self.nsub, N_TURB_NOISE))
         self.history: list[list[np.ndarray]] = [[] for _ in range(n)]
         self.action_history: list[list[tuple[float, int]]] = [[] for _ in range(n)]
-        if self.record:
-            for i in range(n):
-                self.history[i].append(self._record_row(i, 0.0, self.X[i], self.lbar[i], self._wind_at(i)))
+        self.reset_drops(range(n), setups)
+
+    def reset_drops(self, indices, setups: Sequence[DropSetup]) -> None:
+        """Restart the drops at ``indices`` with new setups (the others keep flying)."""
+        for i, s in zip(indices, setups, strict=True):
+            key = (s.system, s.gravity, s.aerodynamics)
+            if key not in self._packed:
+                self._packed[key] = (dyn.pack_system(s.system, gravity=s.gravity, aerodynamics=s.aerodynamics),
+                                     compute_mass_properties(s.system).components[3].z_m)
+            self.SP[i], self.z_payload[i] = self._packed[key]
+            need = wind_table_size(s)
+            if need > self.WTAB.shape[1]:
+                self.WTAB = np.concatenate([self.WTAB, np.zeros((self.n, need - self.WTAB.shape[1], 2))], axis=1)
+            k = 0 if s.thermals is None else len(s.thermals)
+            if k > self.THERM.shape[1]:
+                self.THERM = np.concatenate([self.THERM, np.zeros((self.n, k - self.THERM.shape[1], 4))], axis=1)
+            self.ENV[i], self.WTAB[i] = pack_environment(s, self.WTAB.shape[1])
+            self.THERM[i] = 0.0
+            if k:
+                self.THERM[i, :k] = s.thermals
+            self.setups[i] = s
+            self.X[i] = initial_state(s)
+            self._turbulent[i] = SEVERITY[s.turbulence] >= 0
+            self.TURB[i] = stationary_state(s.rng) if self._turbulent[i] else 0.0
+            self.P[i] = self.target[i] = 1.0
+            self.status[i], self.t[i], self.actions[i], self.actuations[i] = dyn.FLYING, 0.0, 0, 0
+            self.history[i], self.action_history[i] = [], []
+            if self.record:
+                self.history[i].append(self._record_row(i, 0.0, self.X[i], np.zeros(4), self._wind_at(i)))
 
     def _wind_at(self, i: int) -> np.ndarray:
-        return self.setups[i].wind(self.X[i, 2])
+        gust = np.zeros(3)
+        return np.array(dyn.wind_u(self.X[i], gust, self.ENV[i], self.WTAB[i], self.THERM[i]))
 
     def _record_row(self, i, t, x, lbar, wind_u) -> np.ndarray:
         return np.concatenate([[t], x, lbar, wind_u, [self.actions[i]]])
@@ -210,7 +244,7 @@ class Simulator:
         t0 = self.t.copy()
         kernel = dyn.advance_serial if self.n <= 2 else dyn.advance_batch
         kernel(self.X, self.P, self.target, self.status, self.t, self.SP, self.ENV, self.WTAB, self.TURB,
-               self._noise, self.physics_dt, self.nsub, self._rec, self._nrec)
+               self.THERM, self._noise, self.physics_dt, self.nsub, self._rec, self._nrec)
         bad = np.flatnonzero(self.status >= dyn.NONFINITE)
         if bad.size:
             i = int(bad[0])
@@ -232,12 +266,7 @@ class Simulator:
     def payload_position_velocity_u(self, x: np.ndarray, i: int):
         """Container centroid position (m) and velocity (m/s) in ENU for states x (M, 13) of drop i."""
         x = np.atleast_2d(x)
-        r = r_ub_batch(x[:, 3:7])
-        arm_b = np.zeros((len(x), 3))
-        arm_b[:, 2] = self.z_payload[i]
-        pos = x[:, :3] + np.einsum("nij,nj->ni", r, arm_b)
-        vel_b = x[:, 7:10] + np.cross(x[:, 10:13], arm_b)
-        return pos, np.einsum("nij,nj->ni", r, vel_b)
+        return payload_state_u(x, np.full(len(x), self.z_payload[i]))
 
     def summary(self, i: int = 0, target_xy=(0.0, 0.0)) -> dict:
         """Touchdown summary of drop i: miss distance, flight time, touchdown velocity (payload, ENU)."""

@@ -10,6 +10,7 @@ Directions in parametric profiles are meteorological: the direction the wind blo
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,3 +97,22 @@ def mean_wind_at(z_msl: float, z0: float, dz: float, table: np.ndarray) -> tuple
         table[i, 0] + f * (table[i + 1, 0] - table[i, 0]),
         table[i, 1] + f * (table[i + 1, 1] - table[i, 1]),
     )
+
+
+THERMAL_TAPER_M = 100.0  # vertical air motion fades linearly to zero over the last 100 m above ground
+
+
+@njit(cache=True)
+def thermal_vertical_wind(x_u: float, y_u: float, h_agl: float, thermals: np.ndarray) -> float:
+    """Vertical air velocity (m/s, up > 0) of thermal/downdraft columns at (x_u, y_u) and height h_agl (m).
+
+    thermals: (K, 4) rows [x_c (m E), y_c (m N), radius (m), w_peak (m/s)]; a Gaussian column
+    w = w_peak exp(-(r/R)^2), tapering linearly to zero at the ground (air cannot flow through it).
+    Rows with w_peak = 0 are unused.
+    """
+    w = 0.0
+    for k in range(thermals.shape[0]):
+        if thermals[k, 3] != 0.0:
+            dx, dy = x_u - thermals[k, 0], y_u - thermals[k, 1]
+            w += thermals[k, 3] * math.exp(-(dx * dx + dy * dy) / (thermals[k, 2] * thermals[k, 2]))
+    return w * min(1.0, max(0.0, h_agl / THERMAL_TAPER_M))

@@ -11,8 +11,9 @@ import numba
 import numpy as np
 
 from chute_env.agents import make_controller
+from chute_env.episodes import build_setup
 from chute_env.rollout import run_scenario
-from chute_env.scenario import build_setup, load_scenario
+from chute_env.scenario import load_scenario
 from chute_env.simulator import Simulator
 
 

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
+from chute_env.episodes import build_setup, carp_offset
 from chute_env.params import ConfigError
-from chute_env.scenario import available_scenarios, build_setup, carp_offset, load_scenario
+from chute_env.scenario import available_scenarios, load_scenario
 
 
 def test_shipped_scenarios_load():

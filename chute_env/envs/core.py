@@ -1,0 +1,113 @@
+"""The landing task for N drops at once: episodes, observations, rewards and episode ends.
+
+Both :class:`~chute_env.envs.landing.LandingEnv` (N = 1) and :class:`~chute_env.envs.vector.LandingVectorEnv`
+run on this one core, over one batched :class:`~chute_env.simulator.Simulator`.
+
+Reward (weights in the scenario's ``reward`` section, distances scaled by ``distance_scale_m`` D):
+    r_t = w_p (|L_{t-1}| - |L_t|) / D                       progress of the predicted landing point L
+        - c_a [command changed]                             actuation cost
+        + at the episode end: -w_m miss / D + b [miss < success_radius_m]
+L = (payload position - target) + forecast drift to the ground, i.e. where the canopy would land unsteered under
+the forecast; at truncation the end term uses |L| for the miss.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from chute_env import dynamics as dyn
+from chute_env.actuators import check_actions
+from chute_env.episodes import sample_episode
+from chute_env.observation import N_OBS, OBS_HIGH, OBS_LOW, ForecastTables, observe
+from chute_env.scenario import Scenario
+from chute_env.simulator import Simulator, payload_state_u
+
+
+class LandingCore:
+    """N independent landing episodes advanced together."""
+
+    def __init__(self, scenario: Scenario, n: int, *, record: bool = False) -> None:
+        self.scenario, self.n = scenario, n
+        self.sim = Simulator(physics_dt=scenario.sim.physics_dt_s, decision_dt=scenario.sim.decision_dt_s,
+                             record=record, max_time_s=scenario.episode.time_limit_s)
+        o = scenario.observation
+        std = np.zeros(N_OBS)
+        std[0:3], std[3:6] = o.position_noise_m, o.velocity_noise_mps
+        std[6:10], std[10:13] = o.attitude_noise_rad, o.rate_noise_radps
+        self.noise_std = std
+        self.latency = o.latency_steps
+        self.rngs: list[np.random.Generator] = [None] * n
+        self.episodes = [None] * n
+        self.forecasts = ForecastTables(n)
+        self.target = np.zeros((n, 2))
+        self._buffers: list[list[np.ndarray]] = [[] for _ in range(n)]
+        self._started = False
+
+    # -- episodes ----------------------------------------------------------------------------------------
+    def reset_drops(self, indices, rngs) -> np.ndarray:
+        """Start new episodes for ``indices`` with their generators; returns their observations (k, N_OBS)."""
+        indices = list(indices)
+        for i, rng in zip(indices, rngs, strict=True):
+            self.rngs[i] = rng
+            self.episodes[i] = sample_episode(self.scenario, rng)
+        setups = [self.episodes[i].setup for i in indices]
+        if not self._started:
+            self.sim.reset([self.episodes[i].setup for i in range(self.n)])
+            self._started = True
+        else:
+            self.sim.reset_drops(indices, setups)
+        for i in indices:
+            self.forecasts.set(i, self.episodes[i].forecast, self.episodes[i].setup)
+            self.target[i] = self.episodes[i].target_xy
+        self._potential = getattr(self, "_potential", np.zeros(self.n))
+        self._potential[indices] = self._predicted_miss()[indices]
+        obs = observe(self.sim, self.forecasts, self.target)
+        out = np.empty((len(indices), N_OBS), dtype=np.float32)
+        for k, i in enumerate(indices):
+            noisy = self._noisy(i, obs[i])
+            self._buffers[i] = [noisy] * (self.latency + 1)
+            out[k] = noisy
+        return out
+
+    def _noisy(self, i: int, row: np.ndarray) -> np.ndarray:
+        if self.noise_std.any():
+            row = row + self.noise_std * self.rngs[i].standard_normal(N_OBS)
+        return np.clip(row, OBS_LOW, OBS_HIGH).astype(np.float32)
+
+    def _predicted_miss(self) -> np.ndarray:
+        pos, _ = payload_state_u(self.sim.X, self.sim.z_payload)
+        h = pos[:, 2] - self.sim.ENV[:, dyn.E_ZGROUND]
+        drift = self.forecasts.lookup(h)[:, 2:4]
+        return np.linalg.norm(pos[:, :2] - self.target + drift, axis=1)
+
+    # -- stepping ----------------------------------------------------------------------------------------
+    def step(self, actions):
+        """Advance every drop one decision. Returns obs (N, N_OBS) float32, reward, terminated, truncated (N,)
+        and the per-drop end summaries {i: info} of the drops whose episode ended in this step."""
+        actions = check_actions(actions, self.n)
+        sim, rw = self.sim, self.scenario.reward
+        changed = actions != sim.actions
+        sim.step(actions)
+        terminated = sim.status == dyn.LANDED
+        truncated = sim.truncated & ~terminated
+        miss_pred = self._predicted_miss()
+        scale = rw.distance_scale_m
+        reward = rw.progress_weight * (self._potential - miss_pred) / scale - rw.actuation_cost * changed
+        self._potential = miss_pred
+        ended = {}
+        for i in np.flatnonzero(terminated | truncated):
+            s = sim.summary(int(i), self.target[i])
+            miss = s["miss_distance_m"] if terminated[i] else float(miss_pred[i])
+            success = bool(terminated[i] and miss < self.scenario.episode.success_radius_m)
+            reward[i] += -rw.miss_weight * miss / scale + rw.success_bonus * success
+            ended[int(i)] = {"miss_distance_m": miss, "touchdown_velocity": np.array(s["touchdown_velocity_mps"]),
+                             "actuations": s["actuations"], "is_success": success,
+                             "flight_time_s": s["flight_time_s"], "touchdown_point_m": np.array(s["touchdown_point_m"])}
+        obs = observe(sim, self.forecasts, self.target)
+        out = np.empty((self.n, N_OBS), dtype=np.float32)
+        for i in range(self.n):
+            buf = self._buffers[i]
+            buf.append(self._noisy(i, obs[i]))
+            del buf[0]
+            out[i] = buf[0]
+        return out, reward.astype(np.float64), terminated.copy(), truncated.copy(), ended

@@ -1,0 +1,44 @@
+"""Wrappers: a continuous drive action for SAC/TD3-style agents."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from chute_env.actuators import drive_vectors_u
+from chute_env.observation import OBS_INDEX
+
+
+def nearest_command(drive_u: np.ndarray, cos_yaw: float, sin_yaw: float) -> int:
+    """The riser command whose steady drive (ENU, a pair = 1) is nearest to ``drive_u`` = (east, north)."""
+    d = drive_vectors_u(cos_yaw, sin_yaw)[0]
+    return int(np.argmin(((d - drive_u) ** 2).sum(axis=1)))
+
+
+class ContinuousDriveAction(gym.ActionWrapper):
+    """Action ``Box([-1, -1], [1, 1])``: the desired drive (east, north) in units of a two-riser drive.
+
+    Mapped each step to the nearest feasible riser command (neutral near zero, one riser at about 0.71, a pair at
+    1.0), using the heading from the latest observation. The underlying env still sees Discrete(9).
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self._last_obs = None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._last_obs = obs
+        return obs, info
+
+    def step(self, action):
+        obs, r, term, trunc, info = super().step(action)
+        self._last_obs = obs
+        return obs, r, term, trunc, info
+
+    def action(self, action) -> int:
+        a = np.clip(np.asarray(action, dtype=float).reshape(2), -1.0, 1.0)
+        o = self._last_obs
+        return nearest_command(a, float(o[OBS_INDEX["cos_yaw"]]), float(o[OBS_INDEX["sin_yaw"]]))
