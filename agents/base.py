@@ -10,8 +10,9 @@ class Controller:
 
     name = "base"
 
-    def reset(self, seed: int | None = None) -> None:
-        """Start a new episode (random controllers reseed here)."""
+    def reset(self, seed: int | None = None, infos: list[dict] | None = None) -> None:
+        """Start new episodes. ``infos``: the environments' reset info per drop (forecast, drop zone, target);
+        controllers that plan with the forecast need them, the others ignore them."""
         self.rng = np.random.default_rng(seed)
 
     def act_batch(self, obs: np.ndarray) -> np.ndarray:
@@ -38,7 +39,7 @@ def register(cls: type[Controller]) -> type[Controller]:
 
 def make_controller(name: str, **kwargs) -> Controller:
     """A controller by name; an unknown name lists the allowed ones."""
-    from chute_env.agents import simple  # noqa: F401  (registers the built-in controllers)
+    from chute_env.agents import heuristic, mpc, sb3_policy, simple  # noqa: F401  (register the built-ins)
 
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}: allowed {sorted(CONTROLLERS)}")

@@ -28,7 +28,7 @@ class RandomControl(Controller):
     def __init__(self, hold: int = 5) -> None:
         self.hold = hold
 
-    def reset(self, seed=None):
+    def reset(self, seed=None, infos=None):
         super().reset(seed)
         self._k, self._a = 0, None
 
@@ -50,7 +50,7 @@ class PointingControl(Controller):
         self.deadband_m = deadband_m
         self.keep_cos = keep_cos  # keep the current action while its drive is within ~25 deg of the wish
 
-    def reset(self, seed=None):
+    def reset(self, seed=None, infos=None):
         super().reset(seed)
         self._prev = None
 

@@ -1,4 +1,4 @@
-"""The ``chute`` command line: demo, model, simulate, validate, bench.
+"""The ``chute`` command line: demo, model, simulate, validate, eval, bench.
 
 Every subcommand that prints JSON keeps its keys stable (a public contract); new keys are added, never renamed.
 """
@@ -107,6 +107,19 @@ def _cmd_validate(args) -> int:
     return 0
 
 
+def _cmd_eval(args) -> int:
+    from chute_env.eval.benchmark import load_suite, run_suite
+
+    suite = load_suite(Path(args.suite))
+    if args.drops is not None:
+        suite = suite.model_copy(update={"drops": args.drops, "batch_size": min(suite.batch_size, args.drops)})
+    result = run_suite(suite, Path(args.out), quiet=args.quiet)
+    print((Path(args.out) / "results.md").read_text())
+    print(f"wrote {args.out}/results.json, results.csv, results.md, landing.png "
+          f"({len(result['results'])} rows)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="chute",
                                 description="Guided round cargo parachute (G-12/A-22) simulator and tools")
@@ -135,6 +148,13 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--json", action="store_true")
     v.add_argument("--drops", type=int, default=16, help="Monte Carlo drops for the attitude spectra (default 16)")
     v.set_defaults(func=_cmd_validate)
+
+    e = sub.add_parser("eval", help="run the seeded landing benchmark of a suite")
+    e.add_argument("--suite", default="configs/eval/standard.yaml", help="suite YAML")
+    e.add_argument("--out", required=True, help="folder for results.json/.csv/.md and landing.png")
+    e.add_argument("--drops", type=int, help="override the number of drops per level")
+    e.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    e.set_defaults(func=_cmd_eval)
 
     b = sub.add_parser("bench", help="time a single drop and a batch of drops")
     b.add_argument("--json", action="store_true")

@@ -119,7 +119,7 @@ def pack_environment(setup: DropSetup, nw: int | None = None) -> tuple[np.ndarra
     """The kernel's environment vector (NE,) and uniform wind table (nw, 2) of a setup."""
     nw = wind_table_size(setup) if nw is None else nw
     lo, hi = _wind_span(setup)
-    z0, dz, table = setup.wind.grid(lo, hi, spacing=(hi - lo) / (nw - 1))
+    z0, dz, table = setup.wind.grid(lo, hi, nw)
     env = np.array([setup.z_ground_msl, setup.temperature_offset_k, ATMOSPHERE_MODELS[setup.atmosphere],
                     SEVERITY[setup.turbulence], z0, dz], dtype=float)
     return env, table

@@ -16,8 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-GRID_SPACING_M = 10.0
-
 
 @dataclass(frozen=True)
 class WindProfile:
@@ -49,11 +47,10 @@ class WindProfile:
         out[..., 1] = np.interp(z, self.z_msl, self.w_xy[:, 1])
         return out
 
-    def grid(self, z_lo: float, z_hi: float, spacing: float = GRID_SPACING_M) -> tuple[float, float, np.ndarray]:
-        """Uniform resampling for the kernel over [z_lo, z_hi]: (z0 (m), dz (m), table (n, 2))."""
-        n = max(2, int(np.ceil((z_hi - z_lo) / spacing)) + 1)
-        z = z_lo + spacing * np.arange(n)
-        return float(z_lo), float(spacing), self(z)[:, :2].copy()
+    def grid(self, z_lo: float, z_hi: float, n: int) -> tuple[float, float, np.ndarray]:
+        """Uniform resampling with n >= 2 nodes over [z_lo, z_hi] for the kernel: (z0 (m), dz (m), table (n, 2))."""
+        z = np.linspace(z_lo, z_hi, n)
+        return float(z_lo), float(z[1] - z[0]), self(z)[:, :2].copy()
 
     @classmethod
     def uniform(cls, w_x: float, w_y: float) -> WindProfile:

@@ -13,7 +13,7 @@ def test_table_interpolation_and_clamping():
     w = WindProfile(np.array([100.0, 200.0]), np.array([[0.0, 2.0], [4.0, -2.0]]))
     assert np.allclose(w(150.0), [2.0, 0.0, 0.0])
     assert np.allclose(w(0.0), [0.0, 2.0, 0.0]) and np.allclose(w(1e4), [4.0, -2.0, 0.0])
-    z0, dz, tab = w.grid(50.0, 250.0, spacing=10.0)
+    z0, dz, tab = w.grid(50.0, 250.0, 21)
     for z in (55.0, 123.4, 199.0, 240.0):
         assert np.allclose(mean_wind_at(z, z0, dz, tab), w(z)[:2])
 

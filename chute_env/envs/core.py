@@ -69,6 +69,14 @@ class LandingCore:
             out[k] = noisy
         return out
 
+    def episode_info(self, i: int) -> dict:
+        """What the system knows before release (reset info): the dropsonde forecast (wind profile and the
+        temperature offset), the drop-zone elevation, the target and the rigged payload mass."""
+        ep = self.episodes[i]
+        return {"forecast_wind": {"z_msl": ep.forecast.z_msl.copy(), "w_xy": ep.forecast.w_xy.copy()},
+                "temperature_offset_k": ep.setup.temperature_offset_k, "z_ground_msl": ep.setup.z_ground_msl,
+                "target_m": ep.target_xy.copy(), "payload_mass_kg": ep.setup.system.masses.payload_kg}
+
     def _noisy(self, i: int, row: np.ndarray) -> np.ndarray:
         if self.noise_std.any():
             row = row + self.noise_std * self.rngs[i].standard_normal(N_OBS)

@@ -123,9 +123,7 @@ class LandingEnv(gym.Env):
             self._core = LandingCore(scenario, 1, record=self.render_mode == "rerun")
         obs = self._core.reset_drops([0], [self.np_random])[0]
         self._trail = [self._payload_position()]
-        ep = self._core.episodes[0]
-        info = {"forecast_wind": {"z_msl": ep.forecast.z_msl, "w_xy": ep.forecast.w_xy},
-                "z_ground_msl": ep.setup.z_ground_msl, "target_m": ep.target_xy.copy()}
+        info = self._core.episode_info(0)
         if self.render_mode == "rerun":
             self._rerun_episode_start()
         return obs, info

@@ -1,0 +1,87 @@
+"""Trajectory tracking in the spirit of the AGAS bang-bang controller.
+
+At each decision, predict where the canopy lands if it holds each of the nine commands to the ground:
+    L_a = (position - target) + forecast drift to the ground + kappa_a * drive_a * h,
+where drive_a is the action's unit drive direction (ENU, from the heading) and kappa_a its drive ratio, so the
+extra drift is kappa * V_d * t_go = kappa * h. Pick the command with the smallest |L_a|; keep the present command
+unless another improves the predicted miss by more than ``switch_margin_m`` (the deadband against chattering).
+Because a full-descent drive overshoots early on, the controller waits at neutral until the needed correction
+matches what the remaining height can deliver, then drives -- the bang-bang timing of AGAS. It plans with a
+drive ratio below the one it has (``drive_ratio_plan``) so that it acts early and keeps a reserve for gusts.
+
+The forecast is corrected in flight: the wind actually met is the ground velocity minus the canopy's own drive
+(estimated from the riser lengths, the heading and the descent rate); its difference from the forecast at this
+altitude, low-pass filtered over ``wind_filter_s``, is assumed to persist below, adding error * t_go to the drift.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from chute_env.actuators import drive_vectors_u
+from chute_env.agents.base import Controller, register
+from chute_env.observation import OBS_INDEX
+
+
+def measured_wind_error(o: np.ndarray, drive_ratio_single: float = 0.26) -> np.ndarray:
+    """(wind met - forecast) at the present altitude (m/s, ENU, shape (N, 2)) from observations.
+
+    The wind met is the ground velocity minus the canopy's own drive, estimated as drive_ratio_single times the
+    descent rate along -sum_k l_k e_k (riser k at body azimuth 45 + 90 (k - 1) deg), turned to ENU by the heading.
+    """
+    vd = np.maximum(-o[:, OBS_INDEX["vz"]], 1.0)
+    c, s = o[:, OBS_INDEX["cos_yaw"]], o[:, OBS_INDEX["sin_yaw"]]
+    az = np.radians(45.0) + 0.5 * np.pi * np.arange(4)
+    lb = o[:, OBS_INDEX["l1"]:OBS_INDEX["l4"] + 1]
+    bx, by = -(lb * np.cos(az)).sum(axis=1), -(lb * np.sin(az)).sum(axis=1)
+    drive = drive_ratio_single * vd[:, None] * np.stack([bx * s + by * c, bx * c - by * s], axis=1)
+    v_h = o[:, [OBS_INDEX["vx"], OBS_INDEX["vy"]]]
+    return v_h - drive - o[:, [OBS_INDEX["forecast_wx"], OBS_INDEX["forecast_wy"]]]
+
+
+@register
+class HeuristicControl(Controller):
+    name = "heuristic"
+
+    def __init__(self, drive_ratio_plan: float = 0.3, drive_ratio_single: float = 0.26, switch_margin_m: float = 15.0,
+                 wind_filter_s: float = 15.0, decision_dt: float = 1.0) -> None:
+        self.drive_ratio_plan = drive_ratio_plan  # pair; measured 0.39 (chute validate)
+        self.drive_ratio_single = drive_ratio_single  # measured 0.26, used to estimate the present drive
+        self.switch_margin_m = switch_margin_m
+        self.alpha = min(1.0, decision_dt / wind_filter_s)
+
+    def reset(self, seed=None, infos=None):
+        super().reset(seed)
+        self._prev = None
+        self._wind_err = None
+
+    def wind_error(self, o: np.ndarray) -> np.ndarray:
+        """Filtered (measured - forecast) horizontal wind at the present altitude (m/s), shape (N, 2)."""
+        err = measured_wind_error(o, self.drive_ratio_single)
+        if self._wind_err is None or len(self._wind_err) != len(o):
+            self._wind_err = err
+        else:
+            self._wind_err = self._wind_err + self.alpha * (err - self._wind_err)
+        return self._wind_err
+
+    def predicted_misses(self, obs: np.ndarray) -> np.ndarray:
+        """|L_a| (m) for every action, shape (N, 9); updates the wind-error filter (call once per decision)."""
+        o = np.asarray(obs, dtype=float)
+        h = np.maximum(o[:, OBS_INDEX["h_agl"]], 0.0)
+        t_go = h / np.maximum(-o[:, OBS_INDEX["vz"]], 1.0)
+        base = (o[:, [OBS_INDEX["dx"], OBS_INDEX["dy"]]]
+                + o[:, [OBS_INDEX["forecast_drift_x"], OBS_INDEX["forecast_drift_y"]]]
+                + self.wind_error(o) * t_go[:, None])
+        drive = drive_vectors_u(o[:, OBS_INDEX["cos_yaw"]], o[:, OBS_INDEX["sin_yaw"]])
+        land = base[:, None, :] + self.drive_ratio_plan * drive * h[:, None, None]
+        return np.linalg.norm(land, axis=-1)
+
+    def act_batch(self, obs):
+        miss = self.predicted_misses(obs)
+        best = np.argmin(miss, axis=1)
+        if self._prev is not None and len(self._prev) == len(best):
+            rows = np.arange(len(best))
+            keep = miss[rows, self._prev] <= miss[rows, best] + self.switch_margin_m
+            best = np.where(keep, self._prev, best)
+        self._prev = best.astype(np.int64)
+        return self._prev.copy()

@@ -1,0 +1,12 @@
+# The standard landing benchmark: every controller on the same frozen drops of every level.
+# Drop k of a level uses seed 10000 + k.
+levels: [landing_calm, landing, landing_gusty]
+controllers:
+  - {name: none}
+  - {name: random}
+  - {name: pointing}
+  - {name: heuristic}
+  - {name: mpc}
+drops: 200
+seed: 10000
+batch_size: 200

@@ -1,0 +1,190 @@
+"""The seeded landing benchmark: every controller on frozen test sets of every scenario level.
+
+A suite YAML (``configs/eval/*.yaml``) names the levels (scenario names), the controllers (name plus keyword
+arguments), the number of drops and the first seed; drop k of a level uses seed ``seed + k``, the same for every
+controller, so every controller flies the same drops. Drops fly in batches on the compiled simulator. The same
+suite gives the same numbers (wall time aside).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from gymnasium.utils import seeding
+from pydantic import Field
+
+from chute_env.agents import make_controller
+from chute_env.envs.core import LandingCore
+from chute_env.params import _Frozen, read_yaml, validate_model
+from chute_env.scenario import load_scenario
+
+
+class ControllerEntry(_Frozen):
+    name: str
+    label: str | None = None
+    kwargs: dict = {}
+
+
+class Suite(_Frozen):
+    levels: list[str] = ["landing_calm", "landing", "landing_gusty"]
+    controllers: list[ControllerEntry] = [ControllerEntry(name="none"), ControllerEntry(name="heuristic")]
+    drops: int = Field(200, ge=1, le=100000)
+    seed: int = Field(10_000, ge=0)
+    batch_size: int = Field(200, ge=1, le=100000)
+
+
+def load_suite(path: Path) -> Suite:
+    return validate_model(Suite, read_yaml(path) or {}, source=str(path))
+
+
+def fly_test_set(level: str, entry: ControllerEntry, seeds: list[int], batch_size: int, progress=None) -> dict:
+    """Fly every seed once with one controller; per-drop arrays of the end summaries."""
+    scenario = load_scenario(level)
+    out = {"miss": [], "touchdown_point": [], "touchdown_velocity": [], "actuations": [], "landed": [],
+           "flight_time": []}
+    for start in range(0, len(seeds), batch_size):
+        chunk = seeds[start:start + batch_size]
+        n = len(chunk)
+        core = LandingCore(scenario, n)
+        obs = core.reset_drops(range(n), [seeding.np_random(s)[0] for s in chunk])
+        infos = [core.episode_info(i) for i in range(n)]
+        ctrl = make_controller(entry.name, **entry.kwargs)
+        ctrl.reset(seed=chunk[0], infos=infos)
+        results: dict[int, dict] = {}
+        while len(results) < n:
+            obs, _, term, trunc, ended = core.step(ctrl.act_batch(obs))
+            for i, info in ended.items():
+                if i not in results:
+                    results[i] = info | {"landed": bool(term[i])}
+        for i in range(n):
+            r = results[i]
+            out["miss"].append(r["miss_distance_m"])
+            out["touchdown_point"].append(np.asarray(r["touchdown_point_m"]) - core.target[i])
+            out["touchdown_velocity"].append(r["touchdown_velocity"])
+            out["actuations"].append(r["actuations"])
+            out["landed"].append(r["landed"])
+            out["flight_time"].append(r["flight_time_s"])
+        if progress:
+            progress(start + n)
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def metrics(res: dict) -> dict:
+    miss = res["miss"]
+    v = res["touchdown_velocity"]
+    return {
+        "drops": int(len(miss)),
+        "landed": int(res["landed"].sum()),
+        "mean_miss_m": float(miss.mean()),
+        "median_miss_m": float(np.median(miss)),
+        "cep50_m": float(np.quantile(miss, 0.5)),
+        "cep90_m": float(np.quantile(miss, 0.9)),
+        "within_50m": float((miss < 50.0).mean()),
+        "within_100m": float((miss < 100.0).mean()),
+        "touchdown_vertical_mps": float(-v[:, 2].mean()),
+        "touchdown_horizontal_mps": float(np.linalg.norm(v[:, :2], axis=1).mean()),
+        "actuations_per_drop": float(res["actuations"].mean()),
+        "flight_time_s": float(res["flight_time"].mean()),
+    }
+
+
+def _atomic_write(path: Path, data: bytes | str) -> None:
+    mode = "wb" if isinstance(data, bytes) else "w"
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, mode) as f:
+            f.write(data)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+ROW_KEYS = ("mean_miss_m", "median_miss_m", "cep50_m", "cep90_m", "within_50m", "within_100m",
+            "touchdown_vertical_mps", "touchdown_horizontal_mps", "actuations_per_drop", "wall_s")
+
+
+def run_suite(suite: Suite, out: Path, *, quiet: bool = False) -> dict:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows, points = [], {}
+    for level in suite.levels:
+        seeds = list(range(suite.seed, suite.seed + suite.drops))
+        for entry in suite.controllers:
+            label = entry.label or entry.name
+            t0 = time.perf_counter()
+
+            def progress(k, level=level, label=label, total=suite.drops):
+                if not quiet:
+                    print(f"\r  {level:>14} {label:>10}: {k}/{total} drops", end="", file=sys.stderr, flush=True)
+
+            res = fly_test_set(level, entry, seeds, suite.batch_size, progress)
+            row = {"scenario": level, "controller": label} | metrics(res) | {"wall_s": time.perf_counter() - t0}
+            rows.append(row)
+            points[(level, label)] = res["touchdown_point"]
+            if not quiet:
+                print(f"  CEP50 {row['cep50_m']:.1f} m", file=sys.stderr)
+    result = {"suite": suite.model_dump(), "results": rows}
+    _atomic_write(out / "results.json", json.dumps(result, indent=2) + "\n")
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    w.writeheader()
+    w.writerows(rows)
+    _atomic_write(out / "results.csv", buf.getvalue())
+    _atomic_write(out / "results.md", markdown_table(rows))
+    _atomic_write(out / "landing.png", landing_plot(points, suite))
+    return result
+
+
+def markdown_table(rows: list[dict]) -> str:
+    head = ("| scenario | controller | mean miss (m) | median (m) | CEP50 (m) | CEP90 (m) | <50 m | <100 m | "
+            "v_down (m/s) | v_horiz (m/s) | actuations | wall (s) |")
+    lines = [head, "|" + "---|" * 12]
+    for r in rows:
+        lines.append(f"| {r['scenario']} | {r['controller']} | {r['mean_miss_m']:.1f} | {r['median_miss_m']:.1f} | "
+                     f"{r['cep50_m']:.1f} | {r['cep90_m']:.1f} | {100 * r['within_50m']:.0f} % | "
+                     f"{100 * r['within_100m']:.0f} % | {r['touchdown_vertical_mps']:.2f} | "
+                     f"{r['touchdown_horizontal_mps']:.2f} | {r['actuations_per_drop']:.1f} | {r['wall_s']:.1f} |")
+    return "\n".join(lines) + "\n"
+
+
+def landing_plot(points: dict, suite: Suite) -> bytes:
+    """PNG bytes: touchdown scatter per (level, controller) with CEP50/CEP90 circles."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    levels = suite.levels
+    labels = [c.label or c.name for c in suite.controllers]
+    fig = Figure(figsize=(3.2 * len(labels), 3.2 * len(levels)), dpi=90)
+    canvas = FigureCanvasAgg(fig)
+    axes = fig.subplots(len(levels), len(labels), squeeze=False)
+    a = np.linspace(0, 2 * np.pi, 120)
+    for r, level in enumerate(levels):
+        for c, label in enumerate(labels):
+            ax = axes[r, c]
+            p = points[(level, label)]
+            miss = np.linalg.norm(p, axis=1)
+            lim = max(150.0, float(np.quantile(miss, 0.95)) * 1.1)
+            ax.scatter(p[:, 0], p[:, 1], s=4, alpha=0.6)
+            for q, style in ((0.5, "g-"), (0.9, "r--")):
+                rad = float(np.quantile(miss, q))
+                ax.plot(rad * np.cos(a), rad * np.sin(a), style, lw=1, label=f"CEP{int(q * 100)} {rad:.0f} m")
+            ax.plot(0, 0, "k+", ms=8)
+            ax.set_xlim(-lim, lim)
+            ax.set_ylim(-lim, lim)
+            ax.set_aspect("equal")
+            ax.set_title(f"{level} / {label}", fontsize=9)
+            ax.legend(fontsize=7, loc="upper right")
+            ax.tick_params(labelsize=7)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    canvas.print_png(buf)
+    return buf.getvalue()
