@@ -24,6 +24,9 @@ from chute_env.turbulence import N_TURB_NOISE, N_TURB_STATE, SEVERITY, stationar
 from chute_env.wind import WindProfile
 
 
+PARALLEL_MIN_DROPS = 64
+
+
 class SimulationError(RuntimeError):
     """The integration produced a non-finite or diverging state; the message names the drop, step and state."""
 
@@ -116,10 +119,17 @@ def wind_table_size(setup: DropSetup, spacing: float = 10.0) -> int:
 
 
 def pack_environment(setup: DropSetup, nw: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """The kernel's environment vector (NE,) and uniform wind table (nw, 2) of a setup."""
-    nw = wind_table_size(setup) if nw is None else nw
+    """The kernel's environment vector (NE,) and uniform wind table (nw, 2) of a setup.
+
+    The table's nodes depend on the setup alone (padded with its last value up to nw), so a drop sees the same
+    wind whatever batch it flies in.
+    """
+    own = wind_table_size(setup)
+    nw = own if nw is None else nw
     lo, hi = _wind_span(setup)
-    z0, dz, table = setup.wind.grid(lo, hi, nw)
+    z0, dz, table = setup.wind.grid(lo, hi, own)
+    if nw > own:
+        table = np.concatenate([table, np.repeat(table[-1:], nw - own, axis=0)])
     env = np.array([setup.z_ground_msl, setup.temperature_offset_k, ATMOSPHERE_MODELS[setup.atmosphere],
                     SEVERITY[setup.turbulence], z0, dz], dtype=float)
     return env, table
@@ -242,7 +252,8 @@ class Simulator:
         for i in np.flatnonzero(flying & self._turbulent):
             self._noise[i] = self.setups[i].rng.standard_normal((self.nsub, N_TURB_NOISE))
         t0 = self.t.copy()
-        kernel = dyn.advance_serial if self.n <= 2 else dyn.advance_batch
+        # Threads pay off only for larger batches; both kernels give identical results (tested).
+        kernel = dyn.advance_batch if self.n >= PARALLEL_MIN_DROPS else dyn.advance_serial
         kernel(self.X, self.P, self.target, self.status, self.t, self.SP, self.ENV, self.WTAB, self.TURB,
                self.THERM, self._noise, self.physics_dt, self.nsub, self._rec, self._nrec)
         bad = np.flatnonzero(self.status >= dyn.NONFINITE)

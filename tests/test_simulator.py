@@ -7,17 +7,17 @@ from chute_env.agents import make_controller
 from chute_env.dynamics import LANDED
 from chute_env.rollout import run_scenario
 from chute_env.scenario import load_scenario
-from chute_env.simulator import Simulator
+from chute_env.simulator import PARALLEL_MIN_DROPS, Simulator
 
 from .helpers import calm_setup, fly
 
 
 def test_batched_equals_single_runs():
-    """Three drops run in the threaded kernel; each equals its own one-drop (serial kernel) run bit for bit."""
+    """A batch large enough for the threaded kernel; drops equal their own one-drop (serial) runs bit for bit."""
     scen = load_scenario("default")
-    seeds = [3, 11, 5]
+    seeds = list(range(100, 100 + PARALLEL_MIN_DROPS))
     batch = run_scenario(scen, make_controller("none"), seeds, record=False)
-    for k, s in enumerate(seeds):
+    for k, s in [(0, seeds[0]), (17, seeds[17]), (63, seeds[63])]:
         single = run_scenario(scen, make_controller("none"), [s], record=False)
         assert np.array_equal(single.X[0], batch.X[k])
         assert single.t[0] == batch.t[k]

@@ -1,0 +1,83 @@
+"""Controllers: the interface, full episodes on every level, and that guidance beats doing nothing."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from chute_env.agents import CONTROLLERS, make_controller
+from chute_env.agents.sb3_policy import SB3Policy, UntrustedFileError, sha256_of
+from chute_env.envs import LEVELS
+from chute_env.eval.benchmark import ControllerEntry, fly_test_set
+
+CLASSICAL = ["none", "random", "pointing", "heuristic", "mpc"]
+
+
+def test_registry_and_unknown_name():
+    make_controller("none")
+    assert set(CLASSICAL) | {"sb3"} <= set(CONTROLLERS)
+    with pytest.raises(ValueError, match="unknown controller 'x'"):
+        make_controller("x")
+
+
+@pytest.mark.parametrize("env_id", sorted(LEVELS))
+@pytest.mark.parametrize("name", CLASSICAL)
+def test_full_episode_on_every_level(env_id, name):
+    env = gym.make(env_id)
+    obs, info = env.reset(seed=5)
+    kwargs = {"replan_s": 20.0, "horizons_s": (10.0, float("inf"))} if name == "mpc" else {}
+    ctrl = make_controller(name, **kwargs)
+    ctrl.reset(seed=5, infos=[info])
+    for _ in range(2000):
+        a, _ = ctrl.predict(obs)  # SB3's signature
+        obs, r, term, trunc, info = env.step(int(a))
+        if term or trunc:
+            break
+    assert term and "miss_distance_m" in info
+
+
+def test_guidance_beats_no_control():
+    """On 16 frozen Landing-v0 drops, the heuristic and the MPC each land closer than `none` in at least 13.
+    Under the null hypothesis (no better than `none`, each drop a fair coin) P(>= 13 of 16) = 0.011."""
+    seeds = list(range(30000, 30016))
+    base = fly_test_set("landing", ControllerEntry(name="none"), seeds, 16)["miss"]
+    for entry in (ControllerEntry(name="heuristic"), ControllerEntry(name="mpc", kwargs={"replan_s": 10.0})):
+        miss = fly_test_set("landing", entry, seeds, 16)["miss"]
+        assert (miss < base).sum() >= 13, entry.name
+
+
+def test_mpc_needs_the_forecast_info():
+    env = gym.make("chute_env/LandingCalm-v0")
+    obs, _ = env.reset(seed=0)
+    ctrl = make_controller("mpc")
+    with pytest.raises(ValueError, match="reset\\(infos=...\\)"):
+        ctrl.act_batch(obs[None])
+
+
+def test_sb3_loader_refuses_untrusted_files(tmp_path):
+    sb3 = pytest.importorskip("stable_baselines3")
+    env = gym.make("chute_env/LandingCalm-v0")
+    model = sb3.PPO("MlpPolicy", env, n_steps=64, batch_size=32, seed=0, device="cpu")
+    path = tmp_path / "model.zip"
+    model.save(path)
+    with pytest.raises(UntrustedFileError, match="unpickles"):
+        SB3Policy(path)
+    ctrl = SB3Policy(path, trust=True)
+    obs, _ = env.reset(seed=0)
+    assert 0 <= ctrl.act(obs) < 9
+    # a manifest with the right checksum needs no trust; a tampered file is refused even so
+    import json
+
+    (tmp_path / "manifest.json").write_text(json.dumps({"algo": "PPO", "sha256": {"model.zip": sha256_of(path)}}))
+    SB3Policy(tmp_path)
+    with open(path, "ab") as f:
+        f.write(b"tampered")
+    with pytest.raises(UntrustedFileError, match="does not match"):
+        SB3Policy(tmp_path, trust=True)
+
+
+def test_random_controller_is_seeded():
+    a, b = make_controller("random"), make_controller("random")
+    a.reset(seed=1)
+    b.reset(seed=1)
+    obs = np.zeros((4, 21))
+    assert np.array_equal(a.act_batch(obs), b.act_batch(obs))
