@@ -1,4 +1,4 @@
-"""The ``chute`` command line: demo, model, simulate, validate, eval, bench.
+"""The ``chute`` command line: demo, model, simulate, replay, validate, eval, bench.
 
 Every subcommand that prints JSON keeps its keys stable (a public contract); new keys are added, never renamed.
 """
@@ -40,30 +40,38 @@ def _cmd_model(args) -> int:
     return 0
 
 
-def _simulate(scenario_name: str, controller: str, seed: int, out: Path | None):
+def _simulate(scenario_name: str, controller: str, seed: int, out: Path | None, rrd: Path | None = None):
     from chute_env.agents import make_controller
     from chute_env.rollout import run_scenario, write_simulated_log
     from chute_env.scenario import load_scenario
 
     scenario = load_scenario(scenario_name)
     ctrl = make_controller(controller)
-    sim = run_scenario(scenario, ctrl, [seed], record=out is not None)
-    if out is None:
-        return scenario, sim.summary(0, scenario.drop_zone.target_m)
-    return scenario, write_simulated_log(out, sim, 0, scenario, controller=controller, seed=seed)
+    sim = run_scenario(scenario, ctrl, [seed], record=True)
+    summary = write_simulated_log(out, sim, 0, scenario, controller=controller, seed=seed)
+    if rrd is not None:
+        from chute_env.droplog import read_drop_log
+        from chute_env.rerun_log import RrdFile, log_drop_log
+
+        with RrdFile(rrd) as f:
+            log_drop_log(f.rec, read_drop_log(out))
+    return scenario, summary
 
 
 def _cmd_simulate(args) -> int:
-    scenario, summary = _simulate(args.scenario, args.controller, args.seed, Path(args.out))
-    summary.update({"scenario": scenario.name, "controller": args.controller, "seed": args.seed, "out": args.out})
+    scenario, summary = _simulate(args.scenario, args.controller, args.seed, Path(args.out),
+                                  Path(args.rrd) if args.rrd else None)
+    summary.update({"scenario": scenario.name, "controller": args.controller, "seed": args.seed, "out": args.out,
+                    "rrd": args.rrd})
     print(json.dumps(summary, indent=2))
     return 0
 
 
 def _cmd_demo(args) -> int:
-    print(f"chute demo: one drop of the default G-12/A-22 system, scenario 'default', controller 'pointing', "
+    print(f"chute demo: one drop of the default G-12/A-22 system, scenario 'default', controller 'heuristic', "
           f"seed {args.seed}")
-    scenario, s = _simulate("default", "pointing", args.seed, Path(args.out))
+    rrd = Path(args.out) / "drop.rrd"
+    scenario, s = _simulate("default", "heuristic", args.seed, Path(args.out), rrd)
     vx, vy, vz = s["touchdown_velocity_mps"]
     print(f"  release {scenario.release.altitude_agl_m:.0f} m above a drop zone at "
           f"{scenario.drop_zone.elevation_m:.0f} m MSL, wind {scenario.wind.speed_ref_mps:.0f} m/s aloft, "
@@ -72,7 +80,8 @@ def _cmd_demo(args) -> int:
     print(f"  flight time        {s['flight_time_s']:8.1f} s")
     print(f"  touchdown velocity {vx:+6.2f} E {vy:+6.2f} N {vz:+6.2f} U m/s")
     print(f"  riser actuations   {s['actuations']:8d}")
-    print(f"  drop log written to {args.out}/ (trajectory.csv, wind.csv, meta.json)")
+    print(f"  drop log written to {args.out}/ (trajectory.csv, wind.csv, meta.json); Rerun recording {rrd}")
+    print(f"  replay it: chute replay {rrd}")
     return 0
 
 
@@ -113,10 +122,35 @@ def _cmd_eval(args) -> int:
     suite = load_suite(Path(args.suite))
     if args.drops is not None:
         suite = suite.model_copy(update={"drops": args.drops, "batch_size": min(suite.batch_size, args.drops)})
-    result = run_suite(suite, Path(args.out), quiet=args.quiet)
+    result = run_suite(suite, Path(args.out), quiet=args.quiet, rrd=Path(args.rrd) if args.rrd else None)
     print((Path(args.out) / "results.md").read_text())
     print(f"wrote {args.out}/results.json, results.csv, results.md, landing.png "
           f"({len(result['results'])} rows)")
+    return 0
+
+
+def _cmd_replay(args) -> int:
+    from chute_env.droplog import read_drop_log
+    from chute_env.rerun_log import PALETTE, RrdFile, log_drop_log, open_in_viewer
+
+    paths = [Path(p) for p in args.paths]
+    for p in paths:
+        if not p.exists():
+            raise ValueError(f"{p}: no such file or drop-log folder")
+    if len(paths) == 1 and paths[0].suffix == ".rrd":
+        print(open_in_viewer(paths[0]) if not args.no_viewer else f"{paths[0]}")
+        return 0
+    if any(p.suffix == ".rrd" for p in paths):
+        raise ValueError("replay: give one .rrd, or one or more drop-log folders to convert and overlay")
+    logs = [read_drop_log(p) for p in paths]
+    labels = [p.name or f"drop_{k}" for k, p in enumerate(paths)]
+    prefixes = [f"drops/{lab}" for lab in labels]
+    out = Path(args.out) if args.out else paths[0] / "replay.rrd"
+    with RrdFile(out, prefixes=prefixes) as f:
+        for k, (log, prefix) in enumerate(zip(logs, prefixes, strict=True)):
+            log_drop_log(f.rec, log, prefix=prefix, color=PALETTE[k % len(PALETTE)])
+    print(f"converted {len(logs)} drop log(s) to {out}")
+    print(open_in_viewer(out) if not args.no_viewer else f"{out}")
     return 0
 
 
@@ -125,7 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
                                 description="Guided round cargo parachute (G-12/A-22) simulator and tools")
     sub = p.add_subparsers(dest="command", required=True)
 
-    d = sub.add_parser("demo", help="fly one default drop with a pointing controller and write its drop log")
+    d = sub.add_parser("demo", help="fly one default drop with the heuristic controller; write its drop log and .rrd")
     d.add_argument("--out", default="demo-drop", help="drop-log folder to write (default: demo-drop)")
     d.add_argument("--seed", type=int, default=0)
     d.set_defaults(func=_cmd_demo)
@@ -142,7 +176,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--controller", default="none", help="controller name: none, random, pointing")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", required=True, help="drop-log folder to write")
+    s.add_argument("--rrd", help="also write a Rerun recording of the drop to this file")
     s.set_defaults(func=_cmd_simulate)
+
+    r = sub.add_parser("replay", help="open an .rrd, or convert drop-log folders (overlaid) to .rrd and open it")
+    r.add_argument("paths", nargs="+", help="one .rrd file, or one or more drop-log folders")
+    r.add_argument("--out", help="where to write the converted .rrd (default: FIRST_FOLDER/replay.rrd)")
+    r.add_argument("--no-viewer", action="store_true", help="only convert; print the file's path")
+    r.set_defaults(func=_cmd_replay)
 
     v = sub.add_parser("validate", help="measure the model against the paper's numbers (a report, not a test)")
     v.add_argument("--json", action="store_true")
@@ -154,6 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--out", required=True, help="folder for results.json/.csv/.md and landing.png")
     e.add_argument("--drops", type=int, help="override the number of drops per level")
     e.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    e.add_argument("--rrd", help="also log every drop and the touchdown dispersion to this Rerun file")
     e.set_defaults(func=_cmd_eval)
 
     b = sub.add_parser("bench", help="time a single drop and a batch of drops")

@@ -11,11 +11,12 @@ import csv
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from chute_env.fileio import temp_beside
 
 FORMAT_VERSION = 1
 TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "p", "q", "r",
@@ -75,20 +76,17 @@ def write_drop_log(folder: Path, trajectory: dict, wind: dict, meta: dict) -> Pa
         "wind.csv": _csv_text(wind, WIND_COLUMNS),
         "meta.json": json.dumps({"format_version": FORMAT_VERSION, **meta}, indent=2, default=_json_default) + "\n",
     }
-    folder.mkdir(parents=True, exist_ok=True)
     temps = {}
     try:
         for name, text in texts.items():
-            fd, tmp = tempfile.mkstemp(prefix=f".{name}.", dir=folder)
-            with os.fdopen(fd, "w") as f:
-                f.write(text)
-            temps[name] = tmp
+            temps[name] = temp_beside(folder / name)
+            temps[name].write_text(text)
         for name, tmp in temps.items():
             os.replace(tmp, folder / name)
     finally:
         for tmp in temps.values():
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+            if tmp.exists():
+                tmp.unlink()
     return folder
 
 

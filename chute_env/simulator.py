@@ -23,7 +23,6 @@ from chute_env.params import SystemParams
 from chute_env.turbulence import N_TURB_NOISE, N_TURB_STATE, SEVERITY, stationary_state
 from chute_env.wind import WindProfile
 
-
 PARALLEL_MIN_DROPS = 64
 
 

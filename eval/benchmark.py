@@ -11,9 +11,7 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -23,6 +21,7 @@ from pydantic import Field
 
 from chute_env.agents import make_controller
 from chute_env.envs.core import LandingCore
+from chute_env.fileio import atomic_write
 from chute_env.params import _Frozen, read_yaml, validate_model
 from chute_env.scenario import load_scenario
 
@@ -45,15 +44,20 @@ def load_suite(path: Path) -> Suite:
     return validate_model(Suite, read_yaml(path) or {}, source=str(path))
 
 
-def fly_test_set(level: str, entry: ControllerEntry, seeds: list[int], batch_size: int, progress=None) -> dict:
-    """Fly every seed once with one controller; per-drop arrays of the end summaries."""
+def fly_test_set(level: str, entry: ControllerEntry, seeds: list[int], batch_size: int, progress=None,
+                 log_rate_hz: float | None = None) -> dict:
+    """Fly every seed once with one controller; per-drop arrays of the end summaries (and, with log_rate_hz,
+    each drop's drop-log columns at that rate in ``out["drops"]``)."""
+    from chute_env.rollout import drop_log_columns
+
     scenario = load_scenario(level)
     out = {"miss": [], "touchdown_point": [], "touchdown_velocity": [], "actuations": [], "landed": [],
            "flight_time": []}
+    drops = []
     for start in range(0, len(seeds), batch_size):
         chunk = seeds[start:start + batch_size]
         n = len(chunk)
-        core = LandingCore(scenario, n)
+        core = LandingCore(scenario, n, record=log_rate_hz is not None)
         obs = core.reset_drops(range(n), [seeding.np_random(s)[0] for s in chunk])
         infos = [core.episode_info(i) for i in range(n)]
         ctrl = make_controller(entry.name, **entry.kwargs)
@@ -72,9 +76,17 @@ def fly_test_set(level: str, entry: ControllerEntry, seeds: list[int], batch_siz
             out["actuations"].append(r["actuations"])
             out["landed"].append(r["landed"])
             out["flight_time"].append(r["flight_time_s"])
+            if log_rate_hz is not None:
+                ep = core.episodes[i]
+                drops.append({"seed": chunk[i], "columns": drop_log_columns(core.sim, i, ep.target_xy, log_rate_hz),
+                              "z_ground": ep.setup.z_ground_msl, "system": ep.setup.system, "wind": ep.setup.wind,
+                              "miss": r["miss_distance_m"]})
         if progress:
             progress(start + n)
-    return {k: np.asarray(v) for k, v in out.items()}
+    res = {k: np.asarray(v) for k, v in out.items()}
+    if log_rate_hz is not None:
+        res["drops"] = drops
+    return res
 
 
 def metrics(res: dict) -> dict:
@@ -96,26 +108,21 @@ def metrics(res: dict) -> dict:
     }
 
 
-def _atomic_write(path: Path, data: bytes | str) -> None:
-    mode = "wb" if isinstance(data, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, mode) as f:
-            f.write(data)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
 ROW_KEYS = ("mean_miss_m", "median_miss_m", "cep50_m", "cep90_m", "within_50m", "within_100m",
             "touchdown_vertical_mps", "touchdown_horizontal_mps", "actuations_per_drop", "wall_s")
 
 
-def run_suite(suite: Suite, out: Path, *, quiet: bool = False) -> dict:
+def run_suite(suite: Suite, out: Path, *, quiet: bool = False, rrd: Path | None = None) -> dict:
+    """Run the suite, write the four outputs into ``out``; with ``rrd`` also log every drop (2 Hz) to Rerun, each
+    under ``eval/<level>/<controller>/seed_<n>``, with the touchdowns of each pair under ``.../touchdowns``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rows, points = [], {}
+    rec_file = None
+    if rrd is not None:
+        from chute_env.rerun_log import PALETTE, RrdFile, log_drop, log_touchdowns
+
+        rec_file = RrdFile(rrd, prefixes=[], plots=False)
     for level in suite.levels:
         seeds = list(range(suite.seed, suite.seed + suite.drops))
         for entry in suite.controllers:
@@ -126,21 +133,31 @@ def run_suite(suite: Suite, out: Path, *, quiet: bool = False) -> dict:
                 if not quiet:
                     print(f"\r  {level:>14} {label:>10}: {k}/{total} drops", end="", file=sys.stderr, flush=True)
 
-            res = fly_test_set(level, entry, seeds, suite.batch_size, progress)
+            res = fly_test_set(level, entry, seeds, suite.batch_size, progress,
+                               log_rate_hz=2.0 if rec_file is not None else None)
             row = {"scenario": level, "controller": label} | metrics(res) | {"wall_s": time.perf_counter() - t0}
             rows.append(row)
             points[(level, label)] = res["touchdown_point"]
+            if rec_file is not None:
+                color = PALETTE[len(points) % len(PALETTE)]
+                for d in res.pop("drops"):
+                    log_drop(rec_file.rec, d["columns"], z_ground=d["z_ground"], system=d["system"],
+                             prefix=f"eval/{level}/{label}/seed_{d['seed']}", color=color, wind_profile=d["wind"],
+                             miss_m=d["miss"])
+                log_touchdowns(rec_file.rec, f"eval/{level}/{label}/touchdowns", res["touchdown_point"], color)
             if not quiet:
                 print(f"  CEP50 {row['cep50_m']:.1f} m", file=sys.stderr)
     result = {"suite": suite.model_dump(), "results": rows}
-    _atomic_write(out / "results.json", json.dumps(result, indent=2) + "\n")
+    atomic_write(out / "results.json", json.dumps(result, indent=2) + "\n")
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(rows[0]))
     w.writeheader()
     w.writerows(rows)
-    _atomic_write(out / "results.csv", buf.getvalue())
-    _atomic_write(out / "results.md", markdown_table(rows))
-    _atomic_write(out / "landing.png", landing_plot(points, suite))
+    atomic_write(out / "results.csv", buf.getvalue())
+    atomic_write(out / "results.md", markdown_table(rows))
+    atomic_write(out / "landing.png", landing_plot(points, suite))
+    if rec_file is not None:
+        rec_file.close()
     return result
 
 

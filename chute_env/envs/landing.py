@@ -70,7 +70,9 @@ Terminated at touchdown (the container's bottom reaches the ground, interpolated
 ``actuations``, ``is_success`` (miss below ``episode.success_radius_m``, default 50 m), ``flight_time_s``.
 
 ## Arguments
-``gym.make("chute_env/Landing-v0", render_mode=None, scenario="landing", **overrides)``: ``scenario`` is a
+``gym.make("chute_env/Landing-v0", render_mode=None, scenario="landing", **overrides)``. ``render_mode``:
+``"rgb_array"`` (top and side views, usable with RecordVideo) or ``"rerun"`` (every ``rerun_every``-th episode
+is written to ``rerun_dir/episode_NNNNNN.rrd``, see :mod:`chute_env.rerun_log`). ``scenario`` is a
 scenario name or YAML path; any scenario field can be overridden by keyword (nested dicts, e.g.
 ``wind={"speed_ref_mps": 5}``) or per episode by ``reset(options={...})`` with the same nested keys.
 """
@@ -102,7 +104,8 @@ def resolve_scenario(scenario: str | Scenario, overrides: dict | None) -> Scenar
 class LandingEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array", "rerun"], "render_fps": 10}
 
-    def __init__(self, scenario: str | Scenario = "landing", render_mode: str | None = None, **overrides) -> None:
+    def __init__(self, scenario: str | Scenario = "landing", render_mode: str | None = None,
+                 rerun_dir: str = "rerun-episodes", rerun_every: int = 1, **overrides) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode {render_mode!r}: allowed {self.metadata['render_modes']} or None")
         self.base_scenario = resolve_scenario(scenario, overrides)
@@ -111,7 +114,12 @@ class LandingEnv(gym.Env):
         self.observation_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
         self._core: LandingCore | None = None
         self._trail: list[np.ndarray] = []
-        self._renderer = None
+        self.record_trajectory = render_mode == "rerun"  # keep the physics-rate history (Rerun wrapper, replay)
+        self._rerun = None
+        if render_mode == "rerun":
+            from chute_env.rerun_log import EpisodeRecorder
+
+            self._rerun = EpisodeRecorder(rerun_dir, every=rerun_every)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -119,14 +127,12 @@ class LandingEnv(gym.Env):
         if unknown:
             raise ConfigError(f"reset options: unknown scenario field(s) {sorted(unknown)}")
         scenario = resolve_scenario(self.base_scenario, options) if options else self.base_scenario
-        if self._core is None or self._core.scenario is not scenario:
-            self._core = LandingCore(scenario, 1, record=self.render_mode == "rerun")
+        if (self._core is None or self._core.scenario is not scenario
+                or self._core.sim.record != self.record_trajectory):
+            self._core = LandingCore(scenario, 1, record=self.record_trajectory)
         obs = self._core.reset_drops([0], [self.np_random])[0]
         self._trail = [self._payload_position()]
-        info = self._core.episode_info(0)
-        if self.render_mode == "rerun":
-            self._rerun_episode_start()
-        return obs, info
+        return obs, self._core.episode_info(0)
 
     def _payload_position(self) -> np.ndarray:
         from chute_env.simulator import payload_state_u
@@ -143,8 +149,8 @@ class LandingEnv(gym.Env):
         info = {"actuations": int(self._core.sim.actuations[0]), "t": float(self._core.sim.t[0])}
         if 0 in ended:
             info.update(ended[0])
-            if self.render_mode == "rerun":
-                self._rerun_episode_end()
+            if self._rerun is not None:
+                self._rerun.log_simulator(self._core.sim, 0, self._core.episodes[0])
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), info
 
     def render(self):
@@ -155,12 +161,3 @@ class LandingEnv(gym.Env):
             return render_rgb(np.array(self._trail), ep.target_xy, ep.setup.z_ground_msl,
                               self.base_scenario.episode.success_radius_m)
         return None
-
-    # Rerun hooks (chute_env.rerun_log), used when render_mode == "rerun".
-    def _rerun_episode_start(self) -> None:
-        from chute_env import rerun_log
-
-        self._renderer = self._renderer or rerun_log.EpisodeRecorder()
-
-    def _rerun_episode_end(self) -> None:
-        self._renderer.log_simulator(self._core.sim, 0, self._core.episodes[0])

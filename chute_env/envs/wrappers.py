@@ -42,3 +42,25 @@ class ContinuousDriveAction(gym.ActionWrapper):
         a = np.clip(np.asarray(action, dtype=float).reshape(2), -1.0, 1.0)
         o = self._last_obs
         return nearest_command(a, float(o[OBS_INDEX["cos_yaw"]]), float(o[OBS_INDEX["sin_yaw"]]))
+
+
+class RerunEpisodes(gym.Wrapper):
+    """Record every ``every``-th episode of a LandingEnv to ``folder/episode_NNNNNN.rrd`` (Rerun).
+
+    Only the running episode's history is kept in memory, so recording during long training does not grow.
+    """
+
+    def __init__(self, env: gym.Env, folder: str = "rerun-episodes", every: int = 10) -> None:
+        super().__init__(env)
+        from chute_env.rerun_log import EpisodeRecorder
+
+        self.recorder = EpisodeRecorder(folder, every=every)
+        self.unwrapped.record_trajectory = True
+        self.last_path = None
+
+    def step(self, action):
+        obs, r, term, trunc, info = self.env.step(action)
+        if term or trunc:
+            core = self.unwrapped._core
+            self.last_path = self.recorder.log_simulator(core.sim, 0, core.episodes[0])
+        return obs, r, term, trunc, info
