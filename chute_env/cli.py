@@ -1,4 +1,4 @@
-"""The ``chute`` command line: demo, model, simulate, replay, validate, eval, bench.
+"""The ``chute`` command line: demo, model, simulate, replay, validate, eval, train, bench.
 
 Every subcommand that prints JSON keeps its keys stable (a public contract); new keys are added, never renamed.
 """
@@ -154,6 +154,21 @@ def _cmd_replay(args) -> int:
     return 0
 
 
+def _cmd_train(args) -> int:
+    from chute_env.train.config import load_train_config
+    from chute_env.train.runner import train
+
+    if args.resume:
+        run_dir = train(resume=Path(args.resume), progress_bar=not args.no_progress)
+    else:
+        if not args.config:
+            raise ValueError("train: give --config FILE (or --resume RUN_DIR)")
+        cfg = load_train_config(args.config, args.overrides)
+        run_dir = train(cfg, runs_root=Path(args.runs), progress_bar=not args.no_progress)
+    print(f"run folder: {run_dir}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="chute",
                                 description="Guided round cargo parachute (G-12/A-22) simulator and tools")
@@ -197,6 +212,14 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--quiet", action="store_true", help="no progress on stderr")
     e.add_argument("--rrd", help="also log every drop and the touchdown dispersion to this Rerun file")
     e.set_defaults(func=_cmd_eval)
+
+    t = sub.add_parser("train", help="train an SB3 policy from a YAML config (configs/train/)")
+    t.add_argument("--config", help="training config YAML")
+    t.add_argument("overrides", nargs="*", help="KEY=VALUE overrides, dotted for nested keys (hyperparams.n_steps=64)")
+    t.add_argument("--resume", help="continue a run folder from its latest checkpoint")
+    t.add_argument("--runs", default="runs", help="root of run folders (default runs/)")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.set_defaults(func=_cmd_train)
 
     b = sub.add_parser("bench", help="time a single drop and a batch of drops")
     b.add_argument("--json", action="store_true")

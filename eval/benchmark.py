@@ -44,10 +44,11 @@ def load_suite(path: Path) -> Suite:
     return validate_model(Suite, read_yaml(path) or {}, source=str(path))
 
 
-def fly_test_set(level: str, entry: ControllerEntry, seeds: list[int], batch_size: int, progress=None,
+def fly_test_set(level: str, entry, seeds: list[int], batch_size: int, progress=None,
                  log_rate_hz: float | None = None) -> dict:
-    """Fly every seed once with one controller; per-drop arrays of the end summaries (and, with log_rate_hz,
-    each drop's drop-log columns at that rate in ``out["drops"]``)."""
+    """Fly every seed once with one controller (a ControllerEntry, or a function returning a Controller);
+    per-drop arrays of the end summaries (and, with log_rate_hz, each drop's drop-log columns at that rate in
+    ``out["drops"]``)."""
     from chute_env.rollout import drop_log_columns
 
     scenario = load_scenario(level)
@@ -60,7 +61,7 @@ def fly_test_set(level: str, entry: ControllerEntry, seeds: list[int], batch_siz
         core = LandingCore(scenario, n, record=log_rate_hz is not None)
         obs = core.reset_drops(range(n), [seeding.np_random(s)[0] for s in chunk])
         infos = [core.episode_info(i) for i in range(n)]
-        ctrl = make_controller(entry.name, **entry.kwargs)
+        ctrl = entry() if callable(entry) else make_controller(entry.name, **entry.kwargs)
         ctrl.reset(seed=chunk[0], infos=infos)
         results: dict[int, dict] = {}
         while len(results) < n:

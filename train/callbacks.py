@@ -1,0 +1,124 @@
+"""Callbacks: evaluation on held-out seeds with the benchmark's metrics, and Rerun logging of training."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from chute_env.agents.base import Controller
+from chute_env.envs import LEVELS
+from chute_env.eval.benchmark import fly_test_set, metrics
+
+
+class LiveModel(Controller):
+    """The model being trained as a controller, normalising observations with the current VecNormalize stats."""
+
+    name = "live"
+
+    def __init__(self, model, vecnorm=None, deterministic: bool = True) -> None:
+        self.model, self.vecnorm, self.deterministic = model, vecnorm, deterministic
+
+    def act_batch(self, obs):
+        o = np.asarray(obs, dtype=np.float32)
+        if self.vecnorm is not None:
+            o = self.vecnorm.normalize_obs(o)
+        a, _ = self.model.predict(o, deterministic=self.deterministic)
+        return np.asarray(a, dtype=np.int64).reshape(len(o))
+
+
+class SeededEval(BaseCallback):
+    """Every ``every_calls`` vectorized steps, fly the held-out seeds with the current policy, log the
+    benchmark metrics (eval/cep50_m, eval/mean_miss_m, eval/within_50m), and keep the best model by CEP50."""
+
+    def __init__(self, cfg, run_dir: Path, every_calls: int, on_eval=None) -> None:
+        super().__init__()
+        self.cfg, self.run_dir, self.every_calls, self.on_eval = cfg, Path(run_dir), every_calls, on_eval
+        self.best = np.inf
+        self.history: list[dict] = []
+
+    def _evaluate(self) -> dict:
+        vecnorm = self.model.get_vec_normalize_env()
+        seeds = list(range(self.cfg.eval.seed, self.cfg.eval.seed + self.cfg.eval.episodes))
+        res = fly_test_set(LEVELS[self.cfg.env_id], lambda: LiveModel(self.model, vecnorm, self.cfg.eval.deterministic),
+                           seeds, len(seeds))
+        return metrics(res)
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.every_calls:
+            return True
+        m = self._evaluate()
+        m["timesteps"] = int(self.num_timesteps)
+        self.history.append(m)
+        for k in ("cep50_m", "cep90_m", "mean_miss_m", "within_50m", "within_100m"):
+            self.logger.record(f"eval/{k}", m[k])
+        if m["cep50_m"] < self.best:
+            self.best = m["cep50_m"]
+            self.model.save(self.run_dir / "best_model.zip")
+            vn = self.model.get_vec_normalize_env()
+            if vn is not None:
+                vn.save(str(self.run_dir / "best_vecnormalize.pkl"))
+        if self.on_eval is not None:
+            self.on_eval(self, m)
+        return True
+
+
+class RerunTraining(BaseCallback):
+    """Learning curves on a ``timesteps`` timeline (episode return, miss, success, losses) and, every n
+    evaluations, one whole evaluation drop."""
+
+    def __init__(self, cfg, run_dir: Path) -> None:
+        super().__init__()
+        import rerun as rr
+
+        from chute_env.rerun_log import RrdFile
+
+        self.rr, self.cfg = rr, cfg
+        if cfg.rerun.live:
+            self.file = None
+            self.rec = rr.RecordingStream("chute_env_training")
+            self.rec.spawn()
+        else:
+            self.file = RrdFile(Path(run_dir) / "training.rrd", prefixes=[], plots=False)
+            self.rec = self.file.rec
+        self.n_evals = 0
+
+    def _scalar(self, path: str, value: float) -> None:
+        self.rec.set_time("timesteps", sequence=int(self.num_timesteps))
+        self.rec.log(path, self.rr.Scalars(float(value)))
+
+    def _on_step(self) -> bool:
+        for info, done in zip(self.locals.get("infos", []), self.locals.get("dones", []), strict=False):
+            if done and "miss_distance_m" in info:
+                self._scalar("train/miss_distance_m", info["miss_distance_m"])
+                self._scalar("train/is_success", float(info["is_success"]))
+                if "episode" in info:
+                    self._scalar("train/episode_return", info["episode"]["r"])
+        return True
+
+    def _on_rollout_end(self) -> None:
+        for key, value in self.model.logger.name_to_value.items():
+            if key.startswith("train/") and np.isfinite(value):
+                self._scalar(f"losses/{key[6:]}", value)
+
+    def on_eval(self, evaluator: SeededEval, m: dict) -> None:
+        for k in ("cep50_m", "mean_miss_m", "within_50m"):
+            self._scalar(f"eval/{k}", m[k])
+        self.n_evals += 1
+        if self.n_evals % self.cfg.rerun.every_n_evals == 0:
+            self._log_eval_drop(evaluator)
+
+    def _log_eval_drop(self, evaluator: SeededEval) -> None:
+        from chute_env.rerun_log import log_drop
+
+        vecnorm = self.model.get_vec_normalize_env()
+        res = fly_test_set(LEVELS[self.cfg.env_id], lambda: LiveModel(self.model, vecnorm), [self.cfg.eval.seed], 1,
+                           log_rate_hz=5.0)
+        d = res["drops"][0]
+        log_drop(self.rec, d["columns"], z_ground=d["z_ground"], system=d["system"], wind_profile=d["wind"],
+                 prefix=f"eval_drops/step_{int(self.num_timesteps)}", miss_m=d["miss"])
+
+    def _on_training_end(self) -> None:
+        if self.file is not None:
+            self.file.close()

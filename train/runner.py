@@ -1,0 +1,211 @@
+"""``chute train``: a run folder per training, resumable, with checkpoints, evaluation and logs.
+
+runs/<config-name>/<YYYYmmdd-HHMMSS>/
+    config.yaml            the resolved configuration
+    run.json               package version, git commit, command line, start time
+    monitor.csv            per-episode return, length, miss, success (SB3 VecMonitor)
+    tb/                    TensorBoard logs
+    checkpoints/           ckpt_<steps>_steps.zip and ckpt_vecnormalize_<steps>_steps.pkl
+    best_model.zip, best_vecnormalize.pkl    best held-out CEP50
+    final_model.zip, final_vecnormalize.pkl
+    eval.json              the held-out evaluations
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from chute_env import __version__
+from chute_env.envs import LEVELS
+from chute_env.fileio import atomic_write
+from chute_env.params import ConfigError, validate_model
+from chute_env.train.config import TrainConfig, steps_to_calls
+
+
+def _algo_class(name: str):
+    import stable_baselines3 as sb3
+
+    if name in ("QRDQN", "RecurrentPPO"):
+        try:
+            import sb3_contrib
+        except ImportError:
+            raise ConfigError(f"algo {name}: needs sb3-contrib (pip install -e '.[contrib]')") from None
+        return getattr(sb3_contrib, name)
+    return getattr(sb3, name)
+
+
+def _policy_kwargs(kw: dict) -> dict:
+    import torch
+
+    kw = dict(kw)
+    if isinstance(kw.get("activation_fn"), str):
+        acts = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU}
+        if kw["activation_fn"] not in acts:
+            raise ConfigError(f"policy_kwargs.activation_fn {kw['activation_fn']!r}: allowed {sorted(acts)}")
+        kw["activation_fn"] = acts[kw["activation_fn"]]
+    return kw
+
+
+def make_vec_env(cfg: TrainConfig, run_dir: Path | None):
+    """The training VecEnv (native batched by default), with VecMonitor and, if enabled, VecNormalize."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
+
+    info_keys = ("miss_distance_m", "is_success")
+    if cfg.vectorization == "native":
+        from chute_env.envs.sb3_vec import SB3LandingVecEnv
+
+        venv = SB3LandingVecEnv(num_envs=cfg.n_envs, scenario=LEVELS[cfg.env_id], seed=cfg.seed, **cfg.env_kwargs)
+    else:
+        import gymnasium as gym
+
+        cls = SubprocVecEnv if cfg.vectorization == "subproc" else DummyVecEnv
+        env_id, kwargs = cfg.env_id, cfg.env_kwargs
+        venv = cls([lambda: gym.make(env_id, **kwargs) for _ in range(cfg.n_envs)])
+        venv.seed(cfg.seed)
+    venv = VecMonitor(venv, filename=str(run_dir / "monitor.csv") if run_dir else None, info_keywords=info_keys)
+    if cfg.normalize.enabled:
+        n = cfg.normalize
+        venv = VecNormalize(venv, norm_obs=n.norm_obs, norm_reward=n.norm_reward, clip_obs=n.clip_obs,
+                            clip_reward=n.clip_reward, gamma=cfg.hyperparams.get("gamma", 0.99))
+    return venv
+
+
+def build_model(cfg: TrainConfig, venv, run_dir: Path | None):
+    import inspect
+
+    cls = _algo_class(cfg.algo)
+    allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env", "seed", "policy_kwargs",
+                                                                 "tensorboard_log", "verbose", "device"}
+    unknown = set(cfg.hyperparams) - allowed
+    if unknown:
+        raise ConfigError(f"hyperparams: unknown key(s) {sorted(unknown)} for {cfg.algo}; allowed {sorted(allowed)}")
+    return cls(cfg.policy, venv, seed=cfg.seed, policy_kwargs=_policy_kwargs(cfg.policy_kwargs), verbose=0,
+               tensorboard_log=str(run_dir / "tb") if run_dir else None, device="cpu", **cfg.hyperparams)
+
+
+def _git_commit() -> str | None:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                              cwd=Path(__file__).resolve().parent).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def new_run_dir(cfg: TrainConfig, root: Path) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    run_dir = root / cfg.name / stamp
+    k = 1
+    while run_dir.exists():
+        run_dir = root / cfg.name / f"{stamp}-{k}"
+        k += 1
+    run_dir.mkdir(parents=True)
+    atomic_write(run_dir / "config.yaml", yaml.safe_dump(cfg.model_dump(), sort_keys=False))
+    atomic_write(run_dir / "run.json", json.dumps({"chute_env_version": __version__, "git_commit": _git_commit(),
+                                                   "argv": sys.argv, "started": time.strftime("%Y-%m-%dT%H:%M:%S")},
+                                                  indent=2) + "\n")
+    return run_dir
+
+
+def latest_checkpoint(run_dir: Path) -> tuple[Path, int] | None:
+    best = None
+    for p in (run_dir / "checkpoints").glob("ckpt_*_steps.zip"):
+        m = re.fullmatch(r"ckpt_(\d+)_steps\.zip", p.name)
+        if m and (best is None or int(m.group(1)) > best[1]):
+            best = (p, int(m.group(1)))
+    return best
+
+
+def train(cfg: TrainConfig | None = None, *, runs_root: Path = Path("runs"), resume: Path | None = None,
+          progress_bar: bool = True) -> Path:
+    """Train (or resume) and return the run folder."""
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    if resume is not None:
+        run_dir = Path(resume)
+        if not (run_dir / "config.yaml").is_file():
+            raise ConfigError(f"--resume {run_dir}: not a run folder (no config.yaml)")
+        cfg = validate_model(TrainConfig, yaml.safe_load((run_dir / "config.yaml").read_text()),
+                             source=str(run_dir / "config.yaml"))
+    else:
+        run_dir = new_run_dir(cfg, Path(runs_root))
+    torch.set_num_threads(cfg.torch_threads)
+    venv = make_vec_env(cfg, run_dir)
+    ckpt = latest_checkpoint(run_dir) if resume is not None else None
+    if ckpt is not None:
+        vn_path = run_dir / "checkpoints" / f"ckpt_vecnormalize_{ckpt[1]}_steps.pkl"
+        if isinstance(venv, VecNormalize) and vn_path.is_file():
+            venv = VecNormalize.load(str(vn_path), venv.venv)
+        model = _algo_class(cfg.algo).load(str(ckpt[0]), env=venv, device="cpu",
+                                           tensorboard_log=str(run_dir / "tb"))
+    elif resume is not None:
+        raise ConfigError(f"--resume {run_dir}: no checkpoint in {run_dir / 'checkpoints'}")
+    else:
+        model = build_model(cfg, venv, run_dir)
+
+    callbacks = [CheckpointCallback(steps_to_calls(cfg.checkpoint_freq_steps, cfg.n_envs), str(run_dir / "checkpoints"),
+                                    name_prefix="ckpt", save_vecnormalize=True)]
+    rerun_cb = None
+    if cfg.rerun.enabled:
+        from chute_env.train.callbacks import RerunTraining
+
+        rerun_cb = RerunTraining(cfg, run_dir)
+        callbacks.append(rerun_cb)
+    from chute_env.train.callbacks import SeededEval
+
+    evaluator = SeededEval(cfg, run_dir, steps_to_calls(cfg.eval.freq_steps, cfg.n_envs),
+                           on_eval=rerun_cb.on_eval if rerun_cb else None)
+    callbacks.append(evaluator)
+    remaining = cfg.total_timesteps - model.num_timesteps
+    try:
+        if remaining > 0:
+            model.learn(remaining, callback=CallbackList(callbacks), reset_num_timesteps=ckpt is None,
+                        progress_bar=progress_bar, tb_log_name="run")
+    except KeyboardInterrupt:
+        _save_checkpoint(model, run_dir)
+        print(f"\ninterrupted: checkpoint saved at {model.num_timesteps} steps; resume with "
+              f"chute train --resume {run_dir}", file=sys.stderr)
+        raise
+    model.save(run_dir / "final_model.zip")
+    vn = model.get_vec_normalize_env()
+    if vn is not None:
+        vn.save(str(run_dir / "final_vecnormalize.pkl"))
+    history = []
+    if (run_dir / "eval.json").is_file():
+        history = json.loads((run_dir / "eval.json").read_text())
+    atomic_write(run_dir / "eval.json", json.dumps(history + evaluator.history, indent=2) + "\n")
+    if not (run_dir / "best_model.zip").exists():  # no evaluation ran: the final model is the best we have
+        model.save(run_dir / "best_model.zip")
+        if vn is not None:
+            vn.save(str(run_dir / "best_vecnormalize.pkl"))
+    return run_dir
+
+
+def _save_checkpoint(model, run_dir: Path) -> None:
+    (run_dir / "checkpoints").mkdir(exist_ok=True)
+    steps = model.num_timesteps
+    model.save(run_dir / "checkpoints" / f"ckpt_{steps}_steps.zip")
+    vn = model.get_vec_normalize_env()
+    if vn is not None:
+        vn.save(str(run_dir / "checkpoints" / f"ckpt_vecnormalize_{steps}_steps.pkl"))
+
+
+def learning_curve(run_dir: Path) -> np.ndarray:
+    """(timesteps, mean return over the last 100 episodes) from the run's monitor.csv."""
+    import csv
+
+    rows = list(csv.reader(open(run_dir / "monitor.csv")))[2:]
+    r = np.array([float(x[0]) for x in rows])
+    length = np.array([float(x[1]) for x in rows])
+    steps = np.cumsum(length)
+    smooth = np.convolve(r, np.ones(100) / 100, mode="valid") if len(r) >= 100 else r
+    return np.stack([steps[len(steps) - len(smooth):], smooth], axis=1)
