@@ -55,7 +55,8 @@ class SB3Policy(Controller):
     name = "sb3"
 
     def __init__(self, path: str | Path | None = None, *, trust: bool = False, algo: str | None = None,
-                 vecnormalize: str | Path | None = None, deterministic: bool = True) -> None:
+                 vecnormalize: str | Path | None = None, deterministic: bool = True,
+                 observation_frame: str | None = None) -> None:
         folder = SHIPPED_POLICY_DIR if path is None else Path(path)
         manifest_path = (folder if folder.is_dir() else folder.parent) / "manifest.json"
         manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else None
@@ -77,9 +78,16 @@ class SB3Policy(Controller):
                 vn = pickle.load(f)  # verified or trusted above
             self.obs_rms, self.clip_obs, self.epsilon = vn.obs_rms, vn.clip_obs, vn.epsilon
         self.deterministic = deterministic
+        self.frame = observation_frame or (manifest or {}).get("observation_frame", "enu")
+        if self.frame not in ("enu", "heading"):
+            raise ValueError(f"observation_frame {self.frame!r}: allowed 'enu', 'heading'")
 
     def act_batch(self, obs):
         o = np.asarray(obs, dtype=np.float32)
+        if self.frame == "heading":
+            from chute_env.observation import heading_frame
+
+            o = heading_frame(o)
         if self.obs_rms is not None:
             o = np.clip((o - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon),
                         -self.clip_obs, self.clip_obs).astype(np.float32)

@@ -94,3 +94,23 @@ def observe(sim, forecasts: ForecastTables, target_xy: np.ndarray) -> np.ndarray
     obs[:, 13:17] = sim.lbar
     obs[:, 17:21] = forecasts.lookup(obs[:, 2])
     return np.clip(obs, OBS_LOW, OBS_HIGH)
+
+
+# Horizontal ENU vector pairs of the observation, turned into the heading frame by :func:`heading_frame`.
+_HORIZONTAL_PAIRS = (("dx", "dy"), ("vx", "vy"), ("forecast_wx", "forecast_wy"),
+                     ("forecast_drift_x", "forecast_drift_y"))
+
+
+def heading_frame(obs: np.ndarray) -> np.ndarray:
+    """The observation with every horizontal ENU pair expressed along (forward, right) of the heading psi.
+
+    forward = east sin psi + north cos psi, right = east cos psi - north sin psi, i.e. the body x_b/y_b axes of
+    a level canopy, in which the riser drives are fixed: a policy need not learn the rotation by yaw.
+    """
+    o = np.array(obs, dtype=np.float32, copy=True)
+    c, s = o[..., OBS_INDEX["cos_yaw"]], o[..., OBS_INDEX["sin_yaw"]]
+    for ex, ny in _HORIZONTAL_PAIRS:
+        e, n = o[..., OBS_INDEX[ex]].copy(), o[..., OBS_INDEX[ny]].copy()
+        o[..., OBS_INDEX[ex]] = e * s + n * c
+        o[..., OBS_INDEX[ny]] = e * c - n * s
+    return o

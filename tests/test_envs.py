@@ -216,3 +216,17 @@ def test_sb3_vecenv_adapter(n):
             assert infos[i]["terminal_observation"].shape == (len(OBSERVATION_FIELDS),)
             assert not np.array_equal(infos[i]["terminal_observation"], obs[i])  # obs is already the next episode
     assert done_seen
+
+
+def test_heading_frame_turns_horizontal_pairs():
+    from chute_env.observation import OBS_INDEX, heading_frame
+
+    o = np.zeros(len(OBSERVATION_FIELDS), dtype=np.float32)
+    o[OBS_INDEX["dx"]], o[OBS_INDEX["dy"]] = 100.0, 0.0  # the canopy is 100 m east of the target
+    o[OBS_INDEX["cos_yaw"]], o[OBS_INDEX["sin_yaw"]] = 0.0, 1.0  # heading east
+    h = heading_frame(o)
+    assert h[OBS_INDEX["dx"]] == pytest.approx(100.0) and h[OBS_INDEX["dy"]] == pytest.approx(0.0)  # all forward
+    o[OBS_INDEX["cos_yaw"]], o[OBS_INDEX["sin_yaw"]] = 1.0, 0.0  # heading north: east is to the right
+    h = heading_frame(o)
+    assert h[OBS_INDEX["dx"]] == pytest.approx(0.0) and h[OBS_INDEX["dy"]] == pytest.approx(100.0)
+    assert np.linalg.norm(heading_frame(np.tile(o, (3, 1)))[:, :2], axis=1) == pytest.approx(100.0)

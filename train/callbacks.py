@@ -17,11 +17,14 @@ class LiveModel(Controller):
 
     name = "live"
 
-    def __init__(self, model, vecnorm=None, deterministic: bool = True) -> None:
+    def __init__(self, model, vecnorm=None, deterministic: bool = True, frame: str = "enu") -> None:
+        from chute_env.train.runner import obs_transform
+
         self.model, self.vecnorm, self.deterministic = model, vecnorm, deterministic
+        self.tf = obs_transform(frame)
 
     def act_batch(self, obs):
-        o = np.asarray(obs, dtype=np.float32)
+        o = self.tf(np.asarray(obs, dtype=np.float32))
         if self.vecnorm is not None:
             o = self.vecnorm.normalize_obs(o)
         a, _ = self.model.predict(o, deterministic=self.deterministic)
@@ -41,7 +44,8 @@ class SeededEval(BaseCallback):
     def _evaluate(self) -> dict:
         vecnorm = self.model.get_vec_normalize_env()
         seeds = list(range(self.cfg.eval.seed, self.cfg.eval.seed + self.cfg.eval.episodes))
-        res = fly_test_set(LEVELS[self.cfg.env_id], lambda: LiveModel(self.model, vecnorm, self.cfg.eval.deterministic),
+        res = fly_test_set(LEVELS[self.cfg.env_id], lambda: LiveModel(self.model, vecnorm, self.cfg.eval.deterministic,
+                                                                     self.cfg.observation_frame),
                            seeds, len(seeds))
         return metrics(res)
 
@@ -113,8 +117,9 @@ class RerunTraining(BaseCallback):
         from chute_env.rerun_log import log_drop
 
         vecnorm = self.model.get_vec_normalize_env()
-        res = fly_test_set(LEVELS[self.cfg.env_id], lambda: LiveModel(self.model, vecnorm), [self.cfg.eval.seed], 1,
-                           log_rate_hz=5.0)
+        frame = self.cfg.observation_frame
+        res = fly_test_set(LEVELS[self.cfg.env_id], lambda: LiveModel(self.model, vecnorm, frame=frame),
+                           [self.cfg.eval.seed], 1, log_rate_hz=5.0)
         d = res["drops"][0]
         log_drop(self.rec, d["columns"], z_ground=d["z_ground"], system=d["system"], wind_profile=d["wind"],
                  prefix=f"eval_drops/step_{int(self.num_timesteps)}", miss_m=d["miss"])

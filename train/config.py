@@ -46,6 +46,7 @@ class TrainConfig(_Frozen):
     policy_kwargs: dict = {}
     n_envs: int = Field(8, ge=1, le=4096)
     vectorization: Literal["native", "subproc", "dummy"] = "native"
+    observation_frame: Literal["enu", "heading"] = "enu"  # "heading": see chute_env.observation.heading_frame
     normalize: NormalizeConfig = NormalizeConfig()
     total_timesteps: int = Field(100_000, ge=1)
     hyperparams: dict = {}

@@ -54,6 +54,13 @@ def _policy_kwargs(kw: dict) -> dict:
     return kw
 
 
+def obs_transform(frame: str):
+    """The observation transform of a training config's observation_frame (identity for "enu")."""
+    from chute_env.observation import heading_frame
+
+    return heading_frame if frame == "heading" else (lambda o: o)
+
+
 def make_vec_env(cfg: TrainConfig, run_dir: Path | None):
     """The training VecEnv (native batched by default), with VecMonitor and, if enabled, VecNormalize."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
@@ -62,13 +69,19 @@ def make_vec_env(cfg: TrainConfig, run_dir: Path | None):
     if cfg.vectorization == "native":
         from chute_env.envs.sb3_vec import SB3LandingVecEnv
 
-        venv = SB3LandingVecEnv(num_envs=cfg.n_envs, scenario=LEVELS[cfg.env_id], seed=cfg.seed, **cfg.env_kwargs)
+        venv = SB3LandingVecEnv(num_envs=cfg.n_envs, scenario=LEVELS[cfg.env_id], seed=cfg.seed,
+                                obs_transform=obs_transform(cfg.observation_frame), **cfg.env_kwargs)
     else:
         import gymnasium as gym
 
         cls = SubprocVecEnv if cfg.vectorization == "subproc" else DummyVecEnv
-        env_id, kwargs = cfg.env_id, cfg.env_kwargs
-        venv = cls([lambda: gym.make(env_id, **kwargs) for _ in range(cfg.n_envs)])
+        env_id, kwargs, frame = cfg.env_id, cfg.env_kwargs, cfg.observation_frame
+
+        def make():
+            env = gym.make(env_id, **kwargs)
+            return gym.wrappers.TransformObservation(env, obs_transform(frame), env.observation_space)
+
+        venv = cls([make for _ in range(cfg.n_envs)])
         venv.seed(cfg.seed)
     venv = VecMonitor(venv, filename=str(run_dir / "monitor.csv") if run_dir else None, info_keywords=info_keys)
     if cfg.normalize.enabled:

@@ -14,8 +14,10 @@ from chute_env.envs.vector import END_KEYS, LandingVectorEnv
 
 
 class SB3LandingVecEnv(VecEnv):
-    def __init__(self, num_envs: int = 1, scenario="landing", seed: int | None = None, **overrides) -> None:
+    def __init__(self, num_envs: int = 1, scenario="landing", seed: int | None = None, obs_transform=None,
+                 **overrides) -> None:
         self.venv = LandingVectorEnv(num_envs=num_envs, scenario=scenario, **overrides)
+        self._tf = obs_transform or (lambda o: o)
         super().__init__(num_envs, self.venv.single_observation_space, self.venv.single_action_space)
         self._seed = seed
         self._actions = None
@@ -24,7 +26,7 @@ class SB3LandingVecEnv(VecEnv):
         seed = self._seed
         self._seed = None  # seed only the first reset, as SB3's VecEnv.seed does
         obs, _ = self.venv.reset(seed=seed)
-        return obs
+        return self._tf(obs)
 
     def seed(self, seed: int | None = None):
         self._seed = seed
@@ -38,11 +40,11 @@ class SB3LandingVecEnv(VecEnv):
         dones = terminated | truncated
         infos = [{} for _ in range(self.num_envs)]
         for i in np.flatnonzero(dones):
-            infos[i]["terminal_observation"] = info["final_obs"][i]
+            infos[i]["terminal_observation"] = self._tf(info["final_obs"][i])
             infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
             for key in END_KEYS:
                 infos[i][key] = info["final_info"][key][i]
-        return obs, reward.astype(np.float32), dones, infos
+        return self._tf(obs), reward.astype(np.float32), dones, infos
 
     def close(self) -> None:
         pass

@@ -1,0 +1,89 @@
+"""Training: a smoke run that writes a run folder, resumes, loads and evaluates; config validation; frequency
+arithmetic; determinism."""
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from chute_env.agents.sb3_policy import SB3Policy  # noqa: E402
+from chute_env.eval.benchmark import fly_test_set  # noqa: E402
+from chute_env.params import ConfigError  # noqa: E402
+from chute_env.train.config import load_train_config, parse_overrides, steps_to_calls  # noqa: E402
+from chute_env.train.runner import latest_checkpoint, train  # noqa: E402
+
+SMOKE = Path(__file__).resolve().parent.parent / "configs" / "train" / "smoke.yaml"
+
+
+def _returns(run_dir):
+    rows = list(csv.reader(open(run_dir / "monitor.csv")))[2:]
+    return [float(r[0]) for r in rows]
+
+
+def test_smoke_run_resume_load_evaluate(tmp_path):
+    cfg = load_train_config(SMOKE)
+    run = train(cfg, runs_root=tmp_path, progress_bar=False)
+    assert run.parent.name == "smoke"
+    for name in ("config.yaml", "run.json", "monitor.csv", "final_model.zip", "final_vecnormalize.pkl",
+                 "best_model.zip", "eval.json", "tb"):
+        assert (run / name).exists(), name
+    assert latest_checkpoint(run)[1] == 2048
+    # resume to a larger budget from the latest checkpoint, in the same folder
+    import yaml
+
+    data = yaml.safe_load((run / "config.yaml").read_text())
+    data["total_timesteps"] = 3072
+    (run / "config.yaml").write_text(yaml.safe_dump(data))
+    train(resume=run, progress_bar=False)
+    assert latest_checkpoint(run)[1] == 3072
+    # the final model loads (trusted: it is our own file) and flies the benchmark
+    ctrl = SB3Policy(run / "final_model.zip", trust=True, vecnormalize=run / "final_vecnormalize.pkl")
+    res = fly_test_set("landing_calm", lambda: ctrl, [1, 2], 2)
+    assert np.all(np.isfinite(res["miss"])) and res["landed"].all()
+
+
+def test_same_seed_same_learning_curve(tmp_path):
+    cfg = load_train_config(SMOKE, ["total_timesteps=1024", "eval.freq_steps=100000"])
+    a = train(cfg, runs_root=tmp_path / "a", progress_bar=False)
+    b = train(cfg, runs_root=tmp_path / "b", progress_bar=False)
+    assert len(_returns(a)) > 3 and _returns(a) == _returns(b)
+
+
+def test_frequency_arithmetic():
+    assert steps_to_calls(50_000, 8) == 6250
+    assert steps_to_calls(1000, 32) == 31
+    assert steps_to_calls(10, 32) == 1  # at least every vectorized step
+
+
+@pytest.mark.parametrize("override, field", [
+    (["learning_rat=3"], "learning_rat"),
+    (["n_envs=zero"], "n_envs"),
+    (["algo=SAC"], "algo"),
+    (["eval.episodes=-1"], "eval.episodes"),
+    (["env_id=chute_env/Nope-v0"], "env_id"),
+])
+def test_bad_config_names_the_key(override, field):
+    with pytest.raises(ConfigError, match=field.replace(".", r"\.")):
+        load_train_config(SMOKE, override)
+
+
+def test_unknown_hyperparameter_is_rejected(tmp_path):
+    cfg = load_train_config(SMOKE, ["hyperparams.n_stepz=64"])
+    with pytest.raises(ConfigError, match="n_stepz"):
+        train(cfg, runs_root=tmp_path, progress_bar=False)
+
+
+def test_parse_overrides():
+    assert parse_overrides(["a.b=3", "c=[1, 2]", "d=x"]) == {"a": {"b": 3}, "c": [1, 2], "d": "x"}
+    with pytest.raises(ConfigError, match="KEY=VALUE"):
+        parse_overrides(["nokey"])
+
+
+def test_untrusted_checkpoint_is_refused(tmp_path):
+    cfg = load_train_config(SMOKE, ["total_timesteps=512", "eval.freq_steps=100000"])
+    run = train(cfg, runs_root=tmp_path, progress_bar=False)
+    with pytest.raises(PermissionError, match="trust"):
+        SB3Policy(run / "final_model.zip")
