@@ -13,9 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+import chute_env
 from chute_env.agents.base import Controller, register
 
-SHIPPED_POLICY_DIR = Path(__file__).resolve().parent.parent / "policies" / "landing"
+SHIPPED_POLICY_DIR = Path(chute_env.__file__).resolve().parent / "policies" / "landing"
 
 
 class UntrustedFileError(PermissionError):

@@ -158,6 +158,12 @@ def _cmd_train(args) -> int:
     from chute_env.train.config import load_train_config
     from chute_env.train.runner import train
 
+    if args.ship:
+        from chute_env.train.ship import ship_policy
+
+        dest = ship_policy(Path(args.ship), Path(args.dest)) if args.dest else ship_policy(Path(args.ship))
+        print(f"shipped {args.ship} to {dest}")
+        return 0
     if args.resume:
         run_dir = train(resume=Path(args.resume), progress_bar=not args.no_progress)
     else:
@@ -219,6 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--resume", help="continue a run folder from its latest checkpoint")
     t.add_argument("--runs", default="runs", help="root of run folders (default runs/)")
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t.add_argument("--ship", metavar="RUN_DIR", help="package a run's best model as the shipped policy")
+    t.add_argument("--dest", help="with --ship: destination folder (default chute_env/policies/landing)")
     t.set_defaults(func=_cmd_train)
 
     b = sub.add_parser("bench", help="time a single drop and a batch of drops")
