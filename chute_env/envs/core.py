@@ -41,6 +41,7 @@ class LandingCore:
         self.forecasts = ForecastTables(n)
         self.target = np.zeros((n, 2))
         self._buffers: list[list[np.ndarray]] = [[] for _ in range(n)]
+        self._potential = np.zeros(n)  # predicted miss |L| at the previous decision (m)
         self._started = False
 
     # -- episodes ----------------------------------------------------------------------------------------
@@ -59,7 +60,6 @@ class LandingCore:
         for i in indices:
             self.forecasts.set(i, self.episodes[i].forecast, self.episodes[i].setup)
             self.target[i] = self.episodes[i].target_xy
-        self._potential = getattr(self, "_potential", np.zeros(self.n))
         self._potential[indices] = self._predicted_miss()[indices]
         obs = observe(self.sim, self.forecasts, self.target)
         out = np.empty((len(indices), N_OBS), dtype=np.float32)
