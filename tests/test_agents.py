@@ -81,3 +81,14 @@ def test_random_controller_is_seeded():
     b.reset(seed=1)
     obs = np.zeros((4, 21))
     assert np.array_equal(a.act_batch(obs), b.act_batch(obs))
+
+
+def test_shipped_policy_loads_verified_and_flies():
+    pytest.importorskip("stable_baselines3")
+    from chute_env.agents.sb3_policy import SHIPPED_POLICY_DIR
+
+    if not (SHIPPED_POLICY_DIR / "manifest.json").is_file():
+        pytest.skip("no shipped policy in this checkout")
+    ctrl = make_controller("sb3")  # no trust needed: the checksums in manifest.json match
+    res = fly_test_set("landing", lambda: ctrl, [1, 2, 3], 3)
+    assert res["landed"].all() and np.all(np.isfinite(res["miss"]))

@@ -7,6 +7,7 @@ controllers:
   - {name: pointing}
   - {name: heuristic}
   - {name: mpc}
+  - {name: sb3}    # the shipped PPO policy (chute_env/policies/landing), checksum-verified
 drops: 200
 seed: 10000
 batch_size: 200
