@@ -8,27 +8,25 @@ import numpy as np
 
 from chute_env import __version__
 from chute_env.droplog import resample, write_drop_log
-from chute_env.episodes import sample_episode
 from chute_env.mass_properties import compute_mass_properties
-from chute_env.observation import ForecastTables, observe
 from chute_env.scenario import Scenario
 from chute_env.simulator import Simulator
 
 
 def run_scenario(scenario: Scenario, controller, seeds, *, record: bool = True) -> Simulator:
-    """Fly one episode per seed of ``scenario`` (batched) under ``controller`` until all land or time runs out."""
+    """Fly one episode per seed of ``scenario`` (batched, as the environments do) under ``controller`` until all
+    land or time runs out; returns the simulator holding the drops."""
+    from gymnasium.utils import seeding
+
+    from chute_env.envs.core import LandingCore
+
     seeds = [int(s) for s in np.atleast_1d(seeds)]
-    episodes = [sample_episode(scenario, np.random.default_rng(s)) for s in seeds]
-    sim = Simulator(physics_dt=scenario.sim.physics_dt_s, decision_dt=scenario.sim.decision_dt_s,
-                    record=record, max_time_s=scenario.sim.max_time_s)
-    sim.reset([e.setup for e in episodes])
-    tables = ForecastTables(len(seeds))
-    for i, e in enumerate(episodes):
-        tables.set(i, e.forecast, e.setup)
-    target = np.array([e.target_xy for e in episodes])
-    controller.reset(seeds[0])
+    core = LandingCore(scenario, len(seeds), record=record)
+    obs = core.reset_drops(range(len(seeds)), [seeding.np_random(s)[0] for s in seeds])
+    controller.reset(seeds[0], infos=[core.episode_info(i) for i in range(len(seeds))])
+    sim = core.sim
     while not np.all(sim.done | sim.truncated):
-        sim.step(controller.act_batch(observe(sim, tables, target)))
+        obs = core.step(controller.act_batch(obs))[0]
     return sim
 
 
