@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, vectorize
 
 N_ACTIONS = 9
 ACTION_VENTED = (
@@ -87,9 +87,10 @@ def pressure_after(p: float, target: float, dt: float, tau: float) -> float:
     return max(target, p - step)
 
 
-@njit(cache=True, inline="always")
+@vectorize(["float64(float64)"], cache=True)
 def relative_length(p: float) -> float:
-    """Fig. 11: relative riser length l-bar in [0, 1] from normalised pressure P in [0, 1]."""
+    """Fig. 11: relative riser length l-bar in [0, 1] from normalised pressure P in [0, 1] (a ufunc: scalars in
+    the compiled kernel, arrays from NumPy)."""
     x = 1.0 - min(1.0, max(0.0, p))
     return x * x
 

@@ -16,6 +16,7 @@ paper's model) and offer the geometric value with ``SystemParams.exact_line_radi
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -89,8 +90,11 @@ def line_cone(*, m: float, length: float, gamma: float, r_star: float) -> tuple[
     return z, i_aa, i_cc
 
 
+@functools.lru_cache(maxsize=256)
 def compute_mass_properties(params: SystemParams) -> MassProperties:
-    """Centroids, z_G and inertias about O from component data: Table 1, Eq. 10, K = sum m_i z_i."""
+    """Centroids, z_G and inertias about O from component data: Table 1, Eq. 10, K = sum m_i z_i.
+
+    Cached: both the parameters (frozen) and the result (frozen) are immutable."""
     g, ms = params.geometry, params.masses
     r_p = g.canopy_radius_uninflated_m * g.inflated_radius_ratio
     eps = g.canopy_shape_ratio

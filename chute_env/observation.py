@@ -80,10 +80,11 @@ class ForecastTables:
         return self.table[rows, k] * (1 - f) + self.table[rows, k + 1] * f
 
 
-def observe(sim, forecasts: ForecastTables, target_xy: np.ndarray) -> np.ndarray:
-    """Noise-free observation rows (N, N_OBS) float64 for all drops of a Simulator."""
+def observe(sim, forecasts: ForecastTables, target_xy: np.ndarray, payload=None, forecast_rows=None) -> np.ndarray:
+    """Noise-free observation rows (N, N_OBS) float64 for all drops of a Simulator (``payload``: the
+    container's (position, velocity), ``forecast_rows``: forecasts.lookup at its height, if already computed)."""
     obs = np.empty((sim.n, N_OBS))
-    pos, vel = payload_state_u(sim.X, sim.z_payload)
+    pos, vel = payload_state_u(sim.X, sim.z_payload) if payload is None else payload
     obs[:, 0:2] = pos[:, :2] - target_xy
     obs[:, 2] = pos[:, 2] - sim.ENV[:, 0]
     obs[:, 3:6] = vel
@@ -92,7 +93,7 @@ def observe(sim, forecasts: ForecastTables, target_xy: np.ndarray) -> np.ndarray
     obs[:, 8], obs[:, 9] = np.cos(eul[:, 2]), np.sin(eul[:, 2])
     obs[:, 10:13] = sim.X[:, 10:13]
     obs[:, 13:17] = sim.lbar
-    obs[:, 17:21] = forecasts.lookup(obs[:, 2])
+    obs[:, 17:21] = forecasts.lookup(obs[:, 2]) if forecast_rows is None else forecast_rows
     return np.clip(obs, OBS_LOW, OBS_HIGH)
 
 

@@ -100,10 +100,10 @@ def initial_state(setup: DropSetup) -> np.ndarray:
 def payload_state_u(x: np.ndarray, z_payload: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Container centroid position (m) and velocity (m/s), ENU, for states x (M, 13) and centroid z_b (M,)."""
     r = r_ub_batch(x[:, 3:7])
-    arm_b = np.zeros((len(x), 3))
-    arm_b[:, 2] = z_payload
-    pos = x[:, :3] + np.einsum("nij,nj->ni", r, arm_b)
-    vel_b = x[:, 7:10] + np.cross(x[:, 10:13], arm_b)
+    pos = x[:, :3] + r[:, :, 2] * z_payload[:, None]
+    vel_b = x[:, 7:10].copy()
+    vel_b[:, 0] += x[:, 11] * z_payload  # omega x [0, 0, z] = [q z, -p z, 0]
+    vel_b[:, 1] -= x[:, 10] * z_payload
     return pos, np.einsum("nij,nj->ni", r, vel_b)
 
 
@@ -224,7 +224,7 @@ class Simulator:
     @property
     def lbar(self) -> np.ndarray:
         """Relative riser lengths l-bar (N, 4), 0 pressurized .. 1 vented."""
-        return np.vectorize(relative_length)(self.P) if self.n else np.zeros((0, 4))
+        return relative_length(self.P)
 
     @property
     def done(self) -> np.ndarray:

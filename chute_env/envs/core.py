@@ -82,11 +82,11 @@ class LandingCore:
             row = row + self.noise_std * self.rngs[i].standard_normal(N_OBS)
         return np.clip(row, OBS_LOW, OBS_HIGH).astype(np.float32)
 
-    def _predicted_miss(self) -> np.ndarray:
-        pos, _ = payload_state_u(self.sim.X, self.sim.z_payload)
-        h = pos[:, 2] - self.sim.ENV[:, dyn.E_ZGROUND]
-        drift = self.forecasts.lookup(h)[:, 2:4]
-        return np.linalg.norm(pos[:, :2] - self.target + drift, axis=1)
+    def _predicted_miss(self, payload=None, forecast_rows=None) -> np.ndarray:
+        pos, _ = payload_state_u(self.sim.X, self.sim.z_payload) if payload is None else payload
+        if forecast_rows is None:
+            forecast_rows = self.forecasts.lookup(pos[:, 2] - self.sim.ENV[:, dyn.E_ZGROUND])
+        return np.linalg.norm(pos[:, :2] - self.target + forecast_rows[:, 2:4], axis=1)
 
     # -- stepping ----------------------------------------------------------------------------------------
     def step(self, actions):
@@ -98,7 +98,9 @@ class LandingCore:
         sim.step(actions)
         terminated = sim.status == dyn.LANDED
         truncated = sim.truncated & ~terminated
-        miss_pred = self._predicted_miss()
+        payload = payload_state_u(sim.X, sim.z_payload)
+        rows = self.forecasts.lookup(payload[0][:, 2] - sim.ENV[:, dyn.E_ZGROUND])
+        miss_pred = self._predicted_miss(payload, rows)
         scale = rw.distance_scale_m
         reward = rw.progress_weight * (self._potential - miss_pred) / scale - rw.actuation_cost * changed
         self._potential = miss_pred
@@ -111,7 +113,7 @@ class LandingCore:
             ended[int(i)] = {"miss_distance_m": miss, "touchdown_velocity": np.array(s["touchdown_velocity_mps"]),
                              "actuations": s["actuations"], "is_success": success,
                              "flight_time_s": s["flight_time_s"], "touchdown_point_m": np.array(s["touchdown_point_m"])}
-        obs = observe(sim, self.forecasts, self.target)
+        obs = observe(sim, self.forecasts, self.target, payload, rows)
         out = np.empty((self.n, N_OBS), dtype=np.float32)
         for i in range(self.n):
             buf = self._buffers[i]
