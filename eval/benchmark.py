@@ -45,13 +45,13 @@ def load_suite(path: Path) -> Suite:
 
 
 def fly_test_set(level: str, entry, seeds: list[int], batch_size: int, progress=None,
-                 log_rate_hz: float | None = None) -> dict:
+                 log_rate_hz: float | None = None, overrides: dict | None = None) -> dict:
     """Fly every seed once with one controller (a ControllerEntry, or a function returning a Controller);
     per-drop arrays of the end summaries (and, with log_rate_hz, each drop's drop-log columns at that rate in
-    ``out["drops"]``)."""
+    ``out["drops"]``). ``overrides``: nested scenario overrides (as for gym.make)."""
     from chute_env.rollout import drop_log_columns
 
-    scenario = load_scenario(level)
+    scenario = load_scenario(level, overrides)
     out = {"miss": [], "touchdown_point": [], "touchdown_velocity": [], "actuations": [], "landed": [],
            "flight_time": []}
     drops = []

@@ -87,3 +87,38 @@ def test_untrusted_checkpoint_is_refused(tmp_path):
     run = train(cfg, runs_root=tmp_path, progress_bar=False)
     with pytest.raises(PermissionError, match="trust"):
         SB3Policy(run / "final_model.zip")
+
+
+def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path, monkeypatch):
+    from chute_env.train import callbacks
+
+    original = callbacks.SeededEval._on_step
+
+    def interrupt(self):
+        if self.n_calls == 300:
+            raise KeyboardInterrupt
+        return original(self)
+
+    monkeypatch.setattr(callbacks.SeededEval, "_on_step", interrupt)
+    cfg = load_train_config(SMOKE, ["checkpoint_freq_steps=100000", "eval.freq_steps=100000"])
+    with pytest.raises(KeyboardInterrupt):
+        train(cfg, runs_root=tmp_path, progress_bar=False)
+    run = next((tmp_path / "smoke").iterdir())
+    path, steps = latest_checkpoint(run)
+    assert steps == 300 * cfg.n_envs and (run / "checkpoints" / f"ckpt_vecnormalize_{steps}_steps.pkl").is_file()
+    monkeypatch.setattr(callbacks.SeededEval, "_on_step", original)
+    train(resume=run, progress_bar=False)
+    assert (run / "final_model.zip").is_file()
+
+
+def test_rerun_training_log(tmp_path):
+    pytest.importorskip("rerun")
+    from .test_rerun import read_entities
+
+    cfg = load_train_config(SMOKE, ["rerun.enabled=true", "rerun.every_n_evals=1", "eval.freq_steps=1024"])
+    run = train(cfg.model_copy(update={"env_kwargs": {"episode": {"time_limit_s": 40.0}}}), runs_root=tmp_path,
+                progress_bar=False)
+    ents = read_entities(run / "training.rrd")
+    assert "/train/miss_distance_m" in ents and "/eval/cep50_m" in ents
+    assert any(e.startswith("/eval_drops/step_") and e.endswith("/system") for e in ents)
+    assert any(e.startswith("/losses/") for e in ents)
