@@ -122,3 +122,14 @@ def test_rerun_training_log(tmp_path):
     assert "/train/miss_distance_m" in ents and "/eval/cep50_m" in ents
     assert any(e.startswith("/eval_drops/step_") and e.endswith("/system") for e in ents)
     assert any(e.startswith("/losses/") for e in ents)
+
+
+@pytest.mark.parametrize("vectorization", ["dummy", "native"])
+def test_vectorization_and_heading_frame(tmp_path, vectorization):
+    cfg = load_train_config(SMOKE, [f"vectorization={vectorization}", "observation_frame=heading",
+                                    "total_timesteps=512", "eval.freq_steps=512", "n_envs=2"])
+    run = train(cfg, runs_root=tmp_path, progress_bar=False)
+    assert (run / "monitor.csv").is_file() and (run / "final_model.zip").is_file()
+    ctrl = SB3Policy(run / "final_model.zip", trust=True, vecnormalize=run / "final_vecnormalize.pkl",
+                     observation_frame="heading")
+    assert fly_test_set("landing_calm", lambda: ctrl, [5], 1)["landed"].all()
