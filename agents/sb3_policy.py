@@ -83,6 +83,10 @@ class SB3Policy(Controller):
         if self.frame not in ("enu", "heading"):
             raise ValueError(f"observation_frame {self.frame!r}: allowed 'enu', 'heading'")
 
+    def reset(self, seed=None, infos=None):
+        super().reset(seed)
+        self._state, self._start = None, True  # recurrent policies start each episode from a zero state
+
     def act_batch(self, obs):
         o = np.asarray(obs, dtype=np.float32)
         if self.frame == "heading":
@@ -92,5 +96,8 @@ class SB3Policy(Controller):
         if self.obs_rms is not None:
             o = np.clip((o - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon),
                         -self.clip_obs, self.clip_obs).astype(np.float32)
-        actions, _ = self.model.predict(o, deterministic=self.deterministic)
+        actions, self._state = self.model.predict(o, state=getattr(self, "_state", None),
+                                                  episode_start=np.full(len(o), getattr(self, "_start", True)),
+                                                  deterministic=self.deterministic)
+        self._start = False
         return np.asarray(actions, dtype=np.int64).reshape(len(o))

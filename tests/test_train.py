@@ -133,3 +133,19 @@ def test_vectorization_and_heading_frame(tmp_path, vectorization):
     ctrl = SB3Policy(run / "final_model.zip", trust=True, vecnormalize=run / "final_vecnormalize.pkl",
                      observation_frame="heading")
     assert fly_test_set("landing_calm", lambda: ctrl, [5], 1)["landed"].all()
+
+
+@pytest.mark.parametrize("algo, extra", [
+    ("A2C", "hyperparams: {n_steps: 16}"),
+    ("DQN", "hyperparams: {learning_starts: 64, buffer_size: 2000, train_freq: 4}"),
+    ("RecurrentPPO", "policy: MlpLstmPolicy\nhyperparams: {n_steps: 64, batch_size: 64, n_epochs: 1}"),
+])
+def test_other_algorithms_train_and_evaluate(tmp_path, algo, extra):
+    if algo == "RecurrentPPO":
+        pytest.importorskip("sb3_contrib")
+    path = tmp_path / f"{algo}.yaml"
+    path.write_text(f"env_id: chute_env/LandingCalm-v0\nalgo: {algo}\nn_envs: 4\ntotal_timesteps: 512\n"
+                    f"eval: {{freq_steps: 512, seed: 900000, episodes: 2}}\n{extra}\n")
+    run = train(load_train_config(path), runs_root=tmp_path, progress_bar=False)
+    evals = __import__("json").loads((run / "eval.json").read_text())
+    assert len(evals) == 1 and evals[0]["landed"] == 2

@@ -22,12 +22,19 @@ class LiveModel(Controller):
 
         self.model, self.vecnorm, self.deterministic = model, vecnorm, deterministic
         self.tf = obs_transform(frame)
+        self._state, self._start = None, True
+
+    def reset(self, seed=None, infos=None):
+        super().reset(seed)
+        self._state, self._start = None, True  # recurrent policies start each episode from a zero state
 
     def act_batch(self, obs):
         o = self.tf(np.asarray(obs, dtype=np.float32))
         if self.vecnorm is not None:
             o = self.vecnorm.normalize_obs(o)
-        a, _ = self.model.predict(o, deterministic=self.deterministic)
+        a, self._state = self.model.predict(o, state=self._state, episode_start=np.full(len(o), self._start),
+                                            deterministic=self.deterministic)
+        self._start = False
         return np.asarray(a, dtype=np.int64).reshape(len(o))
 
 
