@@ -58,7 +58,14 @@ NREC = 20
 # System parameter vector
 (P_M, P_K, P_IXX, P_IYY, P_IZZ, P_A11, P_A33, P_A44, P_A15, P_A66, P_S0, P_R0, P_ZCP, P_ZBOT, P_CD0, P_CDDROP,
  P_CMSLOPE, P_KCD0, P_KCDA, P_KCM, P_DRIVE, P_YAWPEAK, P_YAWTAU, P_RISERAZ, P_TAUPMA, P_G, P_AERO) = range(27)
-NP = 27
+# Effect knobs (set by chute_env.effects); their neutral values leave the paper's model unchanged:
+#   P_TAUK + k   transition-time factor of riser k (1)      P_DRVK + k   drive factor of riser k (1)
+#   P_CN0        constant yaw-moment coefficient (0)         P_CDV1/2     relative drag change, 1 / 2 risers vented (0)
+#   P_BRA/F/P    drag-area oscillation: amplitude (0), frequency (Hz), phase (rad)
+#   P_CNA/TRIM   Orion-style normal force C_N = C_Na/(2 a0^2) (a^3 - a0^2 a) of Eq. 6 (Orion paper): slope (0), a0
+P_TAUK, P_DRVK = 27, 31
+P_CN0, P_CDV1, P_CDV2, P_BRA, P_BRF, P_BRP, P_CNA, P_TRIM = range(35, 43)
+NP = 43
 # Environment vector
 E_ZGROUND, E_DT, E_ATM, E_SEVERITY, E_WZ0, E_WDZ = range(6)
 NE = 6
@@ -85,6 +92,9 @@ def pack_system(params: SystemParams, *, gravity: bool = True, aerodynamics: boo
     sp[P_KCD0], sp[P_KCDA], sp[P_KCM] = a.k_cd0, a.k_cda, a.k_cm
     sp[P_DRIVE], sp[P_YAWPEAK], sp[P_YAWTAU] = c.drive_ratio, c.yaw_moment_peak, c.yaw_damping_time_s
     sp[P_RISERAZ], sp[P_TAUPMA] = math.radians(c.riser_azimuth_deg), c.transition_time_s
+    sp[P_TAUK:P_TAUK + 4] = 1.0
+    sp[P_DRVK:P_DRVK + 4] = 1.0
+    sp[P_TRIM] = 0.2
     sp[P_G] = G_EARTH if gravity else 0.0
     sp[P_AERO] = 1.0 if aerodynamics else 0.0
     if a.k_cd0 * a.cd0_bar - a.k_cda * a.cd0_bar * a.cd_alpha_drop <= 0.0:
@@ -118,8 +128,9 @@ def wind_u(x, gust_u, env, wtab, therm) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, r, out) -> None:
-    """dx/dt of the 13-state model into ``out``; ``r`` is 3x3 scratch for R_ub. See the module docstring."""
+def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, t, r, out) -> None:
+    """dx/dt of the 13-state model at time t (s) into ``out``; ``r`` is 3x3 scratch for R_ub. See the module
+    docstring."""
     _r_ub(x[3:7], r)
     rho = air_density(x[2], env[E_DT], int(env[E_ATM]))
     wu0, wu1, wu2 = wind_u(x, gust_u, env, wtab, therm)
@@ -175,6 +186,9 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, r, out) -> None:
             qs = 0.5 * rho * speed * speed * sp[P_S0]
             alpha_sp, alpha, beta = flow_angles(ur, vr, wr)
             cd = cd_identified(alpha_sp, sp[P_CD0], sp[P_CDDROP], sp[P_KCD0], sp[P_KCDA])
+            vented = lbar[0] + lbar[1] + lbar[2] + lbar[3]
+            cd *= (1.0 + sp[P_CDV1] * min(vented, 1.0) + (sp[P_CDV2] - sp[P_CDV1]) * min(max(vented - 1.0, 0.0), 1.0)
+                   + sp[P_BRA] * math.sin(2.0 * math.pi * sp[P_BRF] * t + sp[P_BRP]))
             # Eq. 21 (drag opposes the air-relative velocity) + Eq. 24, both at P_CP.
             fa0 = -cd * qs * ur / speed
             fa1 = -cd * qs * vr / speed
@@ -182,8 +196,16 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, r, out) -> None:
             push = -sp[P_DRIVE] * sp[P_KCD0] * sp[P_CD0] * qs
             for kk in range(4):
                 az = sp[P_RISERAZ] + 0.5 * math.pi * kk
-                fa0 += push * lbar[kk] * math.cos(az)
-                fa1 += push * lbar[kk] * math.sin(az)
+                fa0 += push * sp[P_DRVK + kk] * lbar[kk] * math.cos(az)
+                fa1 += push * sp[P_DRVK + kk] * lbar[kk] * math.sin(az)
+            if sp[P_CNA] != 0.0:
+                # normal force in the plane of V_a and z_b, along the lateral flow where C_N < 0 (|a| < a0)
+                lat = math.sqrt(ur * ur + vr * vr)
+                if lat > 1e-9:
+                    a0 = sp[P_TRIM]
+                    cn = sp[P_CNA] / (2.0 * a0 * a0) * (alpha_sp**3 - a0 * a0 * alpha_sp)
+                    fa0 += -cn * qs * ur / lat
+                    fa1 += -cn * qs * vr / lat
             zcp = sp[P_ZCP]
             f0 += fa0
             f1 += fa1
@@ -194,7 +216,7 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, r, out) -> None:
             arm = 2.0 * qs * sp[P_R0]
             m0 += -arm * sp[P_KCM] * cm_star(beta, sp[P_CMSLOPE])
             m1 += arm * sp[P_KCM] * cm_star(alpha, sp[P_CMSLOPE])
-            m2 += arm * yaw_asymmetry_coefficient(lbar, sp[P_YAWPEAK])
+            m2 += arm * (yaw_asymmetry_coefficient(lbar, sp[P_YAWPEAK]) + sp[P_CN0])
         m2 += -(izz + a66) * rr / sp[P_YAWTAU]
 
     # Solve (M_RB + A) nu_dot = tau: (u, q), (v, p) pairs, w and r decouple.
@@ -219,33 +241,33 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, r, out) -> None:
     out[6] = 0.5 * (qw * rr + qx * q - qy * p)
 
 
-def derivative(x, sp, env, wtab, lbar=None, gust_u=None, therm=None) -> np.ndarray:
+def derivative(x, sp, env, wtab, lbar=None, gust_u=None, therm=None, t: float = 0.0) -> np.ndarray:
     """Python entry to :func:`state_derivative`: dx/dt (13,) for a state x (13,) (tests, identification)."""
     out = np.empty(NX)
     lbar = np.zeros(4) if lbar is None else np.asarray(lbar, dtype=float)
     gust_u = np.zeros(3) if gust_u is None else np.asarray(gust_u, dtype=float)
     therm = np.zeros((0, 4)) if therm is None else np.asarray(therm, dtype=float)
-    state_derivative(np.asarray(x, dtype=float), lbar, gust_u, sp, env, wtab, therm, np.empty((3, 3)), out)
+    state_derivative(np.asarray(x, dtype=float), lbar, gust_u, sp, env, wtab, therm, t, np.empty((3, 3)), out)
     return out
 
 
 @njit(cache=True)
-def rk4_step(x, l0, l1, l2, gust_u, sp, env, wtab, therm, h, work, r) -> None:
-    """One classical RK4 step of size h (s) in place; riser lengths l0, l1, l2 at t, t + h/2, t + h.
+def rk4_step(x, l0, l1, l2, gust_u, sp, env, wtab, therm, t, h, work, r) -> None:
+    """One classical RK4 step of size h (s) from time t in place; riser lengths l0, l1, l2 at t, t + h/2, t + h.
 
     work: scratch (5, 13). The gust is held over the step. The quaternion is renormalised after the step.
     """
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
-    state_derivative(x, l0, gust_u, sp, env, wtab, therm, r, k1)
+    state_derivative(x, l0, gust_u, sp, env, wtab, therm, t, r, k1)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k1[i]
-    state_derivative(xt, l1, gust_u, sp, env, wtab, therm, r, k2)
+    state_derivative(xt, l1, gust_u, sp, env, wtab, therm, t + 0.5 * h, r, k2)
     for i in range(NX):
         xt[i] = x[i] + 0.5 * h * k2[i]
-    state_derivative(xt, l1, gust_u, sp, env, wtab, therm, r, k3)
+    state_derivative(xt, l1, gust_u, sp, env, wtab, therm, t + 0.5 * h, r, k3)
     for i in range(NX):
         xt[i] = x[i] + h * k3[i]
-    state_derivative(xt, l2, gust_u, sp, env, wtab, therm, r, k4)
+    state_derivative(xt, l2, gust_u, sp, env, wtab, therm, t + h, r, k4)
     for i in range(NX):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     n = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
@@ -284,14 +306,14 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h
             heading = math.atan2(wx, wy) if wx * wx + wy * wy > 1e-6 else 0.0
             dryden_step(TURB[i], noise[i, s], x[2] - env[E_ZGROUND], airspeed, severity, h, heading, gust)
         for kk in range(4):
-            pk = P[i, kk]
+            pk, tau_k = P[i, kk], tau * sp[P_TAUK + kk]
             l0[kk] = relative_length(pk)
-            l1[kk] = relative_length(pressure_after(pk, target[i, kk], 0.5 * h, tau))
-            P[i, kk] = pressure_after(pk, target[i, kk], h, tau)
+            l1[kk] = relative_length(pressure_after(pk, target[i, kk], 0.5 * h, tau_k))
+            P[i, kk] = pressure_after(pk, target[i, kk], h, tau_k)
             l2[kk] = relative_length(P[i, kk])
         x_prev[:] = x
         hb0 = payload_bottom_height(x, sp[P_ZBOT], env[E_ZGROUND])
-        rk4_step(x, l0, l1, l2, gust, sp, env, wtab, therm, h, work, r)
+        rk4_step(x, l0, l1, l2, gust, sp, env, wtab, therm, t[i], h, work, r)
         finite = True
         for j in range(NX):
             if not math.isfinite(x[j]):

@@ -52,6 +52,7 @@ class DropSetup:
     turbulence: str = "none"
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     thermals: np.ndarray | None = None  # (K, 4): x_c (m E), y_c (m N), radius (m), w_peak (m/s, up > 0)
+    effects: tuple = ()  # ((Effect, values), ...) from chute_env.effects; applied when the drop starts
     gravity: bool = True
     aerodynamics: bool = True
 
@@ -188,11 +189,15 @@ class Simulator:
     def reset_drops(self, indices, setups: Sequence[DropSetup]) -> None:
         """Restart the drops at ``indices`` with new setups (the others keep flying)."""
         for i, s in zip(indices, setups, strict=True):
+            for effect, values in s.effects:
+                s = effect.modify_setup(s, values)
             key = (s.system, s.gravity, s.aerodynamics)
             if key not in self._packed:
                 self._packed[key] = (dyn.pack_system(s.system, gravity=s.gravity, aerodynamics=s.aerodynamics),
                                      compute_mass_properties(s.system).components[3].z_m)
             self.SP[i], self.z_payload[i] = self._packed[key]
+            for effect, values in s.effects:
+                effect.modify_params(self.SP[i], values)
             need = wind_table_size(s)
             if need > self.WTAB.shape[1]:
                 self.WTAB = np.concatenate([self.WTAB, np.zeros((self.n, need - self.WTAB.shape[1], 2))], axis=1)

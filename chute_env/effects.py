@@ -1,0 +1,182 @@
+"""Effects: physics the base model lacks, as plug-ins with one interface, off unless asked for.
+
+An effect has a registered ``name``, a ``description`` and named parameters with defaults, bounds and units. It
+changes a drop through two hooks: :meth:`Effect.modify_setup` (the drop's environment: air, winds) and
+:meth:`Effect.modify_params` (the compiled model's parameter vector, through the effect knobs documented in
+:mod:`chute_env.dynamics`). ``synth-drop --effect NAME:param=value,...`` uses the same names.
+
+Add your own without editing the package: subclass :class:`Effect`, decorate it with :func:`register_effect` in
+your module, and pass the module's import path (``--effect-module mypkg.myeffects``; :func:`load_effect_module`).
+An effect may only combine the knobs and setup fields below; new physics in the compiled kernel needs a knob.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from chute_env import dynamics as dyn
+
+
+@dataclass(frozen=True)
+class Param:
+    default: float
+    bounds: tuple[float, float]
+    unit: str
+    description: str = ""
+
+
+class Effect:
+    """Base class of an effect; subclasses set ``name``, ``description``, ``params`` and override the hooks."""
+
+    name = "base"
+    description = ""
+    params: dict[str, Param] = {}
+
+    def values(self, given: dict | None = None) -> dict[str, float]:
+        """Defaults completed by ``given``; unknown names and out-of-bounds values are errors naming them."""
+        given = dict(given or {})
+        unknown = set(given) - set(self.params)
+        if unknown:
+            raise ValueError(f"effect {self.name!r}: unknown parameter(s) {sorted(unknown)}; allowed "
+                             f"{sorted(self.params)}")
+        out = {}
+        for k, p in self.params.items():
+            v = float(given.get(k, p.default))
+            if not (math.isfinite(v) and p.bounds[0] <= v <= p.bounds[1]):
+                raise ValueError(f"effect {self.name!r}: {k} = {v} outside [{p.bounds[0]}, {p.bounds[1]}] {p.unit}")
+            out[k] = v
+        return out
+
+    def modify_setup(self, setup, values: dict):
+        """Return the drop's setup with this effect's environment changes (default: unchanged)."""
+        return setup
+
+    def modify_params(self, sp: np.ndarray, values: dict) -> None:
+        """Change the model parameter vector in place (default: nothing)."""
+
+    def describe(self) -> dict:
+        return {"name": self.name, "description": self.description,
+                "params": {k: {"default": p.default, "bounds": list(p.bounds), "unit": p.unit,
+                               "description": p.description} for k, p in self.params.items()}}
+
+
+EFFECTS: dict[str, Effect] = {}
+
+
+def register_effect(cls: type[Effect]) -> type[Effect]:
+    """Class decorator: add an effect to the library under its ``name``."""
+    EFFECTS[cls.name] = cls()
+    return cls
+
+
+def load_effect_module(path: str) -> None:
+    """Import a user module whose effects register themselves; the error names the module."""
+    try:
+        importlib.import_module(path)
+    except ImportError as exc:
+        raise ValueError(f"effect module {path!r} cannot be imported: {exc}") from None
+
+
+def parse_effect(spec: str) -> tuple[Effect, dict]:
+    """'NAME:param=value,param=value' -> (effect, validated values)."""
+    name, _, rest = spec.partition(":")
+    if name not in EFFECTS:
+        raise ValueError(f"unknown effect {name!r}: library {sorted(EFFECTS)}")
+    given = {}
+    for item in filter(None, (p.strip() for p in rest.split(","))):
+        key, eq, val = item.partition("=")
+        if not eq:
+            raise ValueError(f"effect {name!r}: {item!r} is not param=value")
+        try:
+            given[key.strip()] = float(val)
+        except ValueError:
+            raise ValueError(f"effect {name!r}: {key.strip()} = {val!r} is not a number") from None
+    eff = EFFECTS[name]
+    return eff, eff.values(given)
+
+
+@register_effect
+class Breathing(Effect):
+    name = "breathing"
+    description = ("canopy breathing: the drag area oscillates, C_D (1 + a sin(2 pi f t + phi)) (Orion paper, Sec. V: "
+                   "a 7 s period for the CPAS mains)")
+    params = {"amplitude": Param(0.08, (0.0, 0.3), "-", "relative drag-area amplitude"),
+              "frequency_hz": Param(0.15, (0.02, 1.0), "Hz"),
+              "phase_rad": Param(0.0, (-math.pi, math.pi), "rad")}
+
+    def modify_params(self, sp, v):
+        sp[dyn.P_BRA], sp[dyn.P_BRF], sp[dyn.P_BRP] = v["amplitude"], v["frequency_hz"], v["phase_rad"]
+
+
+@register_effect
+class VerticalAir(Effect):
+    name = "vertical_air"
+    description = "a thermal (w > 0) or downdraft (w < 0) column: w_peak exp(-(r/R)^2), fading over the last 100 m"
+    params = {"w_peak_mps": Param(2.0, (-6.0, 6.0), "m/s"), "radius_m": Param(600.0, (50.0, 5000.0), "m"),
+              "x_m": Param(0.0, (-20000.0, 20000.0), "m", "centre east of the target"),
+              "y_m": Param(0.0, (-20000.0, 20000.0), "m", "centre north of the target")}
+
+    def modify_setup(self, setup, v):
+        row = np.array([[v["x_m"], v["y_m"], v["radius_m"], v["w_peak_mps"]]])
+        th = row if setup.thermals is None else np.concatenate([setup.thermals, row])
+        return dataclasses.replace(setup, thermals=th)
+
+
+@register_effect
+class PMAAsymmetry(Effect):
+    name = "pma_asymmetry"
+    description = "one PMA riser slower (transition time factor) and/or weaker (drive factor) than the others"
+    params = {"riser": Param(1.0, (1.0, 4.0), "-", "riser number 1-4"),
+              "tau_factor": Param(1.8, (0.3, 5.0), "-"), "drive_factor": Param(1.0, (0.0, 2.0), "-")}
+
+    def modify_params(self, sp, v):
+        k = int(round(v["riser"])) - 1
+        sp[dyn.P_TAUK + k] *= v["tau_factor"]
+        sp[dyn.P_DRVK + k] *= v["drive_factor"]
+
+
+@register_effect
+class RiggingYawBias(Effect):
+    name = "rigging_yaw_bias"
+    description = "a steady turn from asymmetric rigging: a constant yaw-moment coefficient added to Eq. 23"
+    params = {"cn0": Param(2e-4, (-3e-3, 3e-3), "-")}
+
+    def modify_params(self, sp, v):
+        sp[dyn.P_CN0] += v["cn0"]
+
+
+@register_effect
+class TemperatureOffset(Effect):
+    name = "temperature_offset"
+    description = "a non-standard day: ISA + dT, changing the density (descent rate, apparent masses)"
+    params = {"delta_t_k": Param(15.0, (-40.0, 40.0), "K")}
+
+    def modify_setup(self, setup, v):
+        return dataclasses.replace(setup, temperature_offset_k=setup.temperature_offset_k + v["delta_t_k"])
+
+
+@register_effect
+class ControlDrag(Effect):
+    name = "control_drag"
+    description = ("drag changing with the number of vented risers (the paper's suggested refinement): C_D (1 + d1) "
+                   "with one, (1 + d2) with two")
+    params = {"d1": Param(-0.05, (-0.4, 0.4), "-"), "d2": Param(-0.10, (-0.4, 0.4), "-")}
+
+    def modify_params(self, sp, v):
+        sp[dyn.P_CDV1], sp[dyn.P_CDV2] = v["d1"], v["d2"]
+
+
+@register_effect
+class PendulumInstability(Effect):
+    name = "pendulum_instability"
+    description = ("an unstable canopy with trim angle a0: normal force C_N = C_Na/(2 a0^2) (a^3 - a0^2 a) "
+                   "(Orion paper, Eq. 6)")
+    params = {"cn_alpha_per_rad": Param(0.6, (0.0, 3.0), "1/rad"), "trim_deg": Param(12.0, (2.0, 30.0), "deg")}
+
+    def modify_params(self, sp, v):
+        sp[dyn.P_CNA], sp[dyn.P_TRIM] = v["cn_alpha_per_rad"], math.radians(v["trim_deg"])
