@@ -1,4 +1,5 @@
-"""The ``chute`` command line: demo, model, simulate, replay, validate, eval, train, bench.
+"""The ``chute`` command line: demo, model, simulate, replay, validate, eval, train, synth-drop, effects,
+bench.
 
 Every subcommand that prints JSON keeps its keys stable (a public contract); new keys are added, never renamed.
 """
@@ -175,6 +176,39 @@ def _cmd_train(args) -> int:
     return 0
 
 
+def _cmd_synth_drop(args) -> int:
+    from chute_env.agents import make_controller
+    from chute_env.effects import load_effect_module, parse_effect
+    from chute_env.scenario import load_scenario
+    from chute_env.synth import write_synthetic_drop
+
+    for module in args.effect_module:
+        load_effect_module(module)
+    effects = tuple(parse_effect(spec) for spec in args.effect)
+    scenario = load_scenario(args.scenario)
+    summary = write_synthetic_drop(Path(args.out), scenario, make_controller(args.controller), args.controller,
+                                   args.seed, effects=effects)
+    print(json.dumps(summary | {"out": args.out, "scenario": scenario.name, "controller": args.controller,
+                                "seed": args.seed}, indent=2))
+    return 0
+
+
+def _cmd_effects(args) -> int:
+    from chute_env.effects import EFFECTS, load_effect_module
+
+    for module in args.effect_module:
+        load_effect_module(module)
+    lib = [e.describe() for e in EFFECTS.values()]
+    if args.json:
+        print(json.dumps(lib, indent=2))
+    else:
+        for e in lib:
+            params = ", ".join(f"{k}={p['default']} [{p['bounds'][0]}, {p['bounds'][1]}] {p['unit']}"
+                               for k, p in e["params"].items())
+            print(f"{e['name']}: {e['description']}\n    {params}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="chute",
                                 description="Guided round cargo parachute (G-12/A-22) simulator and tools")
@@ -218,6 +252,20 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--quiet", action="store_true", help="no progress on stderr")
     e.add_argument("--rrd", help="also log every drop and the touchdown dispersion to this Rerun file")
     e.set_defaults(func=_cmd_eval)
+
+    y = sub.add_parser("synth-drop", help="a measured-like drop log (sensors, dropsonde, optional hidden effects)")
+    y.add_argument("--scenario", default="default")
+    y.add_argument("--controller", default="heuristic")
+    y.add_argument("--seed", type=int, default=0)
+    y.add_argument("--effect", action="append", default=[], help="NAME:param=value,... (repeatable)")
+    y.add_argument("--effect-module", action="append", default=[], help="import path of a module of user effects")
+    y.add_argument("--out", required=True, help="drop-log folder (truth.json is written beside the log files)")
+    y.set_defaults(func=_cmd_synth_drop)
+
+    f = sub.add_parser("effects", help="the effect library (names, parameters, bounds, units)")
+    f.add_argument("--json", action="store_true")
+    f.add_argument("--effect-module", action="append", default=[], help="also list effects from this module")
+    f.set_defaults(func=_cmd_effects)
 
     t = sub.add_parser("train", help="train an SB3 policy from a YAML config (configs/train/)")
     t.add_argument("--config", help="training config YAML")

@@ -13,15 +13,15 @@ from chute_env.scenario import Scenario
 from chute_env.simulator import Simulator
 
 
-def run_scenario(scenario: Scenario, controller, seeds, *, record: bool = True) -> Simulator:
+def run_scenario(scenario: Scenario, controller, seeds, *, record: bool = True, effects: tuple = ()) -> Simulator:
     """Fly one episode per seed of ``scenario`` (batched, as the environments do) under ``controller`` until all
-    land or time runs out; returns the simulator holding the drops."""
+    land or time runs out; returns the simulator holding the drops. ``effects``: ((Effect, values), ...)."""
     from gymnasium.utils import seeding
 
     from chute_env.envs.core import LandingCore
 
     seeds = [int(s) for s in np.atleast_1d(seeds)]
-    core = LandingCore(scenario, len(seeds), record=record)
+    core = LandingCore(scenario, len(seeds), record=record, effects=effects)
     obs = core.reset_drops(range(len(seeds)), [seeding.np_random(s)[0] for s in seeds])
     controller.reset(seeds[0], infos=[core.episode_info(i) for i in range(len(seeds))])
     sim = core.sim

@@ -13,6 +13,8 @@ the forecast; at truncation the end term uses |L| for the miss.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from chute_env import dynamics as dyn
@@ -26,8 +28,8 @@ from chute_env.simulator import Simulator, payload_state_u
 class LandingCore:
     """N independent landing episodes advanced together."""
 
-    def __init__(self, scenario: Scenario, n: int, *, record: bool = False) -> None:
-        self.scenario, self.n = scenario, n
+    def __init__(self, scenario: Scenario, n: int, *, record: bool = False, effects: tuple = ()) -> None:
+        self.scenario, self.n, self.effects = scenario, n, tuple(effects)
         self.sim = Simulator(physics_dt=scenario.sim.physics_dt_s, decision_dt=scenario.sim.decision_dt_s,
                              record=record, max_time_s=scenario.episode.time_limit_s)
         o = scenario.observation
@@ -51,6 +53,8 @@ class LandingCore:
         for i, rng in zip(indices, rngs, strict=True):
             self.rngs[i] = rng
             self.episodes[i] = sample_episode(self.scenario, rng)
+            if self.effects:
+                self.episodes[i].setup = dataclasses.replace(self.episodes[i].setup, effects=self.effects)
         setups = [self.episodes[i].setup for i in indices]
         if not self._started:
             self.sim.reset([self.episodes[i].setup for i in range(self.n)])
