@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from chute_env.actuators import drive_vectors_u
+from chute_env.actuators import drive_vectors_u, riser_directions_b
 from chute_env.agents.base import Controller, register
 from chute_env.observation import OBS_INDEX
 
@@ -31,9 +31,9 @@ def measured_wind_error(o: np.ndarray, drive_ratio_single: float = 0.26) -> np.n
     """
     vd = np.maximum(-o[:, OBS_INDEX["vz"]], 1.0)
     c, s = o[:, OBS_INDEX["cos_yaw"]], o[:, OBS_INDEX["sin_yaw"]]
-    az = np.radians(45.0) + 0.5 * np.pi * np.arange(4)
+    e = riser_directions_b(45.0)
     lb = o[:, OBS_INDEX["l1"]:OBS_INDEX["l4"] + 1]
-    bx, by = -(lb * np.cos(az)).sum(axis=1), -(lb * np.sin(az)).sum(axis=1)
+    bx, by = -(lb @ e[:, 0]), -(lb @ e[:, 1])
     drive = drive_ratio_single * vd[:, None] * np.stack([bx * s + by * c, bx * c - by * s], axis=1)
     v_h = o[:, [OBS_INDEX["vx"], OBS_INDEX["vy"]]]
     return v_h - drive - o[:, [OBS_INDEX["forecast_wx"], OBS_INDEX["forecast_wy"]]]

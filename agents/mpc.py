@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from chute_env import dynamics as dyn
+from chute_env.actuators import pressure_from_relative_length
 from chute_env.agents.base import Controller, register
 from chute_env.agents.heuristic import measured_wind_error
 from chute_env.frames import euler_to_quat, r_ub_batch
@@ -93,7 +94,7 @@ class MPCControl(Controller):
         v_pl_b = np.einsum("nji,nj->ni", r, o[:, 3:6].astype(float))
         v_o_b = v_pl_b - np.cross(omega, arm_b)
         x = np.concatenate([p_o, q, v_o_b, omega], axis=1)
-        pressure = 1.0 - np.sqrt(np.clip(o[:, 13:17].astype(float), 0.0, 1.0))
+        pressure = pressure_from_relative_length(o[:, OBS_INDEX["l1"]:OBS_INDEX["l4"] + 1])
         return x, pressure
 
     def _rollout(self, o: np.ndarray) -> np.ndarray:

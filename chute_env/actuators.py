@@ -95,6 +95,11 @@ def relative_length(p: float) -> float:
     return x * x
 
 
+def pressure_from_relative_length(lbar):
+    """Inverse of :func:`relative_length` (Fig. 11 map): P = 1 - sqrt(l-bar), for arrays."""
+    return 1.0 - np.sqrt(np.clip(np.asarray(lbar, dtype=float), 0.0, 1.0))
+
+
 def riser_length_m(lbar, l_min: float = 5.80, l_max: float = 7.62):
     """Absolute PMA length (m) from relative length: l = l_min + l-bar (l_max - l_min)."""
     return l_min + np.asarray(lbar) * (l_max - l_min)
