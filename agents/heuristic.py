@@ -1,13 +1,14 @@
 """Trajectory tracking in the spirit of the AGAS bang-bang controller.
 
-At each decision, predict where the canopy lands if it holds each of the nine commands to the ground:
-    L_a = (position - target) + forecast drift to the ground + kappa_a * drive_a * h,
-where drive_a is the action's unit drive direction (ENU, from the heading) and kappa_a its drive ratio, so the
-extra drift is kappa * V_d * t_go = kappa * h. Pick the command with the smallest |L_a|; keep the present command
-unless another improves the predicted miss by more than ``switch_margin_m`` (the deadband against chattering).
-Because a full-descent drive overshoots early on, the controller waits at neutral until the needed correction
-matches what the remaining height can deliver, then drives -- the bang-bang timing of AGAS. It plans with a
-drive ratio below the one it has (``drive_ratio_plan``) so that it acts early and keeps a reserve for gusts.
+At each decision, predict where the canopy lands if it holds each of the nine commands for a look-ahead of
+``horizon_s`` (or to the ground, if sooner) and then drifts unsteered:
+    L_a = (position - target) + forecast drift to the ground + kappa_a * drive_a * V_d * min(t_go, horizon_s),
+where drive_a is the action's drive direction (ENU, from the heading; a pair drives sqrt 2 harder than one riser)
+and kappa_a its drive ratio. Pick the command with the smallest |L_a|; keep the present command unless another
+improves the predicted miss by more than ``switch_margin_m`` (the deadband against chattering). The bounded
+look-ahead makes it correct as soon as the miss is worth a command, instead of waiting until the whole remaining
+descent is needed (holding to the ground, ``horizon_s=inf``, waits and leaves no reserve for gusts: 91 m instead
+of 74 m CEP50 on the Landing-v0 test set; the look-ahead was chosen on development seeds 50000+).
 
 The forecast is corrected in flight: the wind actually met is the ground velocity minus the canopy's own drive
 (estimated from the riser lengths, the heading and the descent rate); its difference from the forecast at this
@@ -15,6 +16,8 @@ altitude, low-pass filtered over ``wind_filter_s``, is assumed to persist below,
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -43,8 +46,9 @@ def measured_wind_error(o: np.ndarray, drive_ratio_single: float = 0.26) -> np.n
 class HeuristicControl(Controller):
     name = "heuristic"
 
-    def __init__(self, drive_ratio_plan: float = 0.3, drive_ratio_single: float = 0.26, switch_margin_m: float = 15.0,
-                 wind_filter_s: float = 15.0, decision_dt: float = 1.0) -> None:
+    def __init__(self, drive_ratio_plan: float = 0.39, drive_ratio_single: float = 0.26, switch_margin_m: float = 15.0,
+                 wind_filter_s: float = 15.0, decision_dt: float = 1.0, horizon_s: float = 20.0) -> None:
+        self.horizon_s = horizon_s  # drive judged over at most this look-ahead (inf: held to the ground)
         self.drive_ratio_plan = drive_ratio_plan  # pair; measured 0.39 (chute validate)
         self.drive_ratio_single = drive_ratio_single  # measured 0.26, used to estimate the present drive
         self.switch_margin_m = switch_margin_m
@@ -73,7 +77,8 @@ class HeuristicControl(Controller):
                 + o[:, [OBS_INDEX["forecast_drift_x"], OBS_INDEX["forecast_drift_y"]]]
                 + self.wind_error(o) * t_go[:, None])
         drive = drive_vectors_u(o[:, OBS_INDEX["cos_yaw"]], o[:, OBS_INDEX["sin_yaw"]])
-        land = base[:, None, :] + self.drive_ratio_plan * drive * h[:, None, None]
+        reach = self.drive_ratio_plan * np.minimum(h, self.horizon_s * np.maximum(-o[:, OBS_INDEX["vz"]], 1.0))
+        land = base[:, None, :] + drive * reach[:, None, None]
         return np.linalg.norm(land, axis=-1)
 
     def act_batch(self, obs):

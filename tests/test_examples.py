@@ -1,0 +1,19 @@
+"""The examples run as written."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+@pytest.mark.parametrize("script, args, expect", [
+    ("quickstart_env.py", ["--seed", "1"], "miss"),
+    ("custom_controller.py", ["--drops", "4"], "CEP50"),
+])
+def test_example_runs(script, args, expect):
+    r = subprocess.run([sys.executable, str(EXAMPLES / script), *args], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert expect in r.stdout
