@@ -17,8 +17,6 @@ altitude, low-pass filtered over ``wind_filter_s``, is assumed to persist below,
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from chute_env.actuators import drive_vectors_u, riser_directions_b
