@@ -7,8 +7,12 @@ system and no turbulence: "hold action a for H seconds, then neutral", for every
 ``actuation_cost_m`` per command change) is followed until the next replan. Compute per decision is bounded by
 ``max_rollouts`` sequences per drop and by the coarser internal step ``physics_dt`` (RK4 at 0.25 s).
 Like the heuristic it corrects the forecast in flight: the measured wind error at the present altitude, low-pass
-filtered, is added to the whole forecast profile of the rollouts; and it plans with ``drive_margin`` (0.75) of
-the nominal riser drive, so that it corrects early and keeps a reserve for what the forecast does not know.
+filtered, is added to the whole forecast profile of the rollouts.
+
+Short holds only (5, 10, 20 s, then neutral) by default: plans that hold a command for most of the descent hit
+the target exactly in the forecast and leave nothing for the gusts it does not know; short corrections, replanned
+every 5 s, keep the predicted landing point on the target all the way down. On development seeds 50000+ this took
+the CEP50 from 79.7 m (holds of 5, 15, 40 s and to the ground, 75 % drive margin) to 44.3 m.
 
 It needs the forecast (wind and temperature), the drop-zone elevation and the rigged payload mass, which a real
 system has from its dropsonde and mission plan: :meth:`reset` takes them from the environment's reset ``info``
@@ -17,8 +21,6 @@ observation alone is not enough to plan to the ground.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
@@ -38,14 +40,14 @@ from chute_env.wind import WindProfile
 class MPCControl(Controller):
     name = "mpc"
 
-    def __init__(self, replan_s: float = 5.0, horizons_s=(5.0, 15.0, 40.0, math.inf), max_rollouts: int = 40,
+    def __init__(self, replan_s: float = 5.0, horizons_s=(5.0, 10.0, 20.0), max_rollouts: int = 40,
                  physics_dt: float = 0.25, actuation_cost_m: float = 2.0, decision_dt: float = 1.0,
-                 wind_filter_s: float = 15.0, drive_margin: float = 0.75, system: SystemParams | None = None) -> None:
+                 wind_filter_s: float = 15.0, drive_margin: float = 1.0, system: SystemParams | None = None) -> None:
         self.replan_s, self.physics_dt, self.actuation_cost_m = replan_s, physics_dt, actuation_cost_m
         self.decision_dt = decision_dt
         self.alpha = min(1.0, decision_dt / wind_filter_s)
         base = system or SystemParams.default()
-        # Plan with only drive_margin of the drive: corrections start earlier and leave a reserve for gusts.
+        # drive_margin < 1 plans with less drive than the canopy has (a reserve); 1 = the nominal model.
         self.system = base.merged({"control": {"drive_ratio": drive_margin * base.control.drive_ratio}})
         seqs = [(0, 0.0)] + [(a, h) for h in horizons_s for a in range(1, 9)]
         self.sequences = seqs[:max(1, int(max_rollouts))]
