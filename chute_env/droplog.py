@@ -184,6 +184,12 @@ def resample(columns: dict[str, np.ndarray], rate_hz: float) -> dict[str, np.nda
     grid = np.arange(0.0, t[-1], 1.0 / rate_hz)
     if len(grid) == 0 or grid[-1] < t[-1]:
         grid = np.append(grid, t[-1])
+    return resample_at(columns, grid)
+
+
+def resample_at(columns: dict[str, np.ndarray], grid: np.ndarray) -> dict[str, np.ndarray]:
+    """1-D columns at the times ``grid``: linear, roll and yaw unwrapped, the action held from its last change."""
+    t = columns["t"]
     out = {"t": grid}
     for c, v in columns.items():
         if c == "t" or np.ndim(v) != 1:

@@ -36,7 +36,6 @@ def drop_log_columns(sim: Simulator, i: int, target_xy, log_rate_hz: float) -> d
     tr = {k: v for k, v in tr.items() if k != "state"}
     tr["x"] = tr["x"] - target_xy[0]
     tr["y"] = tr["y"] - target_xy[1]
-    tr["wx"], tr["wy"], tr["wz"] = tr.pop("wind_x"), tr.pop("wind_y"), tr.pop("wind_z")
     return resample(tr, log_rate_hz)
 
 

@@ -183,7 +183,6 @@ class Simulator:
         self._nrec = np.zeros(n, dtype=np.int64)
         self._noise = np.zeros((n, self.nsub, N_TURB_NOISE))
         self.history: list[list[np.ndarray]] = [[] for _ in range(n)]
-        self.action_history: list[list[tuple[float, int]]] = [[] for _ in range(n)]
         self.reset_drops(range(n), setups)
 
     def reset_drops(self, indices, setups: Sequence[DropSetup]) -> None:
@@ -214,7 +213,7 @@ class Simulator:
             self.TURB[i] = stationary_state(s.rng) if self._turbulent[i] else 0.0
             self.P[i] = self.target[i] = 1.0
             self.status[i], self.t[i], self.actions[i], self.actuations[i] = dyn.FLYING, 0.0, 0, 0
-            self.history[i], self.action_history[i] = [], []
+            self.history[i] = []
             if self.record:
                 self.history[i].append(self._record_row(i, 0.0, self.X[i], np.zeros(4), self._wind_at(i)))
 
@@ -249,8 +248,6 @@ class Simulator:
         flying = self.status == dyn.FLYING
         changed = flying & (actions != self.actions)
         self.actuations += changed
-        for i in np.flatnonzero(changed):
-            self.action_history[i].append((float(self.t[i]), int(actions[i])))
         self.actions = np.where(flying, actions, self.actions)
         self.target[:] = ACTION_PRESSURE[self.actions]
         for i in np.flatnonzero(flying & self._turbulent):
@@ -311,6 +308,6 @@ class Simulator:
         for k in range(4):
             out[f"l{k + 1}"] = h[:, 14 + k]
         out["action"] = h[:, 21].astype(int)
-        out["wind_x"], out["wind_y"], out["wind_z"] = h[:, 18], h[:, 19], h[:, 20]
+        out["wx"], out["wy"], out["wz"] = h[:, 18], h[:, 19], h[:, 20]  # true wind at O incl. gusts (drop-log names)
         out["state"] = x
         return out

@@ -16,7 +16,7 @@ from gymnasium.utils import seeding
 from pydantic import Field
 
 from chute_env import __version__
-from chute_env.droplog import write_drop_log
+from chute_env.droplog import resample_at, write_drop_log
 from chute_env.fileio import atomic_write
 from chute_env.params import _Frozen
 from chute_env.rollout import drop_log_columns, run_scenario
@@ -45,18 +45,9 @@ class SensorConfig(_Frozen):
 
 def _sample(truth: dict, rate_hz: float, offset_s: float = 0.0) -> tuple[np.ndarray, dict]:
     """Truth columns interpolated at a sensor's sample times t_k = k / rate (stamped t_k + offset)."""
-    t = truth["t"]
-    tk = np.arange(0.0, t[-1] + 1e-9, 1.0 / rate_hz)
-    out = {}
-    for c, v in truth.items():
-        if c == "t":
-            continue
-        if c in ("roll", "yaw"):
-            out[c] = np.angle(np.exp(1j * np.interp(tk, t, np.unwrap(v))))
-        elif c == "action":
-            out[c] = v[np.clip(np.searchsorted(t, tk, side="right") - 1, 0, len(t) - 1)]
-        else:
-            out[c] = np.interp(tk, t, v)
+    tk = np.arange(0.0, truth["t"][-1] + 1e-9, 1.0 / rate_hz)
+    out = resample_at(truth, tk)
+    del out["t"]
     return tk + offset_s, out
 
 

@@ -38,7 +38,6 @@ def logged(tmp_path_factory):
     sim = run_scenario(scen, make_controller("heuristic"), [0])
     tr = sim.trajectory(0)
     cols = {k: v for k, v in tr.items() if k != "state"}
-    cols["wx"], cols["wy"], cols["wz"] = cols.pop("wind_x"), cols.pop("wind_y"), cols.pop("wind_z")
     path = tmp_path_factory.mktemp("rrd") / "drop.rrd"
     with RrdFile(path) as f:
         log_drop(f.rec, cols, z_ground=150.0, miss_m=sim.summary(0)["miss_distance_m"])
