@@ -8,6 +8,7 @@ suite gives the same numbers (wall time aside).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
@@ -118,12 +119,31 @@ def run_suite(suite: Suite, out: Path, *, quiet: bool = False, rrd: Path | None 
     under ``eval/<level>/<controller>/seed_<n>``, with the touchdowns of each pair under ``.../touchdowns``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    rows, points = [], {}
-    rec_file = None
     if rrd is not None:
-        from chute_env.rerun_log import PALETTE, RrdFile, log_drop, log_touchdowns
+        from chute_env.rerun_log import RrdFile
 
-        rec_file = RrdFile(rrd, prefixes=[], plots=False)
+        recording = RrdFile(rrd, prefixes=[], plots=False)  # renamed into place only if every drop was logged
+    else:
+        recording = contextlib.nullcontext()
+    with recording as rec_file:
+        rows, points = _fly_suite(suite, quiet, rec_file)
+    result = {"suite": suite.model_dump(), "results": rows}
+    atomic_write(out / "results.json", json.dumps(result, indent=2) + "\n")
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write(out / "results.csv", buf.getvalue())
+    atomic_write(out / "results.md", markdown_table(rows))
+    atomic_write(out / "landing.png", landing_plot(points, suite))
+    return result
+
+
+def _fly_suite(suite: Suite, quiet: bool, rec_file) -> tuple[list[dict], dict]:
+    """Every (level, controller) pair: result rows and touchdown points; drops logged to rec_file if given."""
+    from chute_env.rerun_log import PALETTE, log_drop, log_touchdowns
+
+    rows, points = [], {}
     for level in suite.levels:
         seeds = list(range(suite.seed, suite.seed + suite.drops))
         for entry in suite.controllers:
@@ -148,18 +168,7 @@ def run_suite(suite: Suite, out: Path, *, quiet: bool = False, rrd: Path | None 
                 log_touchdowns(rec_file.rec, f"eval/{level}/{label}/touchdowns", res["touchdown_point"], color)
             if not quiet:
                 print(f"  CEP50 {row['cep50_m']:.1f} m", file=sys.stderr)
-    result = {"suite": suite.model_dump(), "results": rows}
-    atomic_write(out / "results.json", json.dumps(result, indent=2) + "\n")
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
-    w.writeheader()
-    w.writerows(rows)
-    atomic_write(out / "results.csv", buf.getvalue())
-    atomic_write(out / "results.md", markdown_table(rows))
-    atomic_write(out / "landing.png", landing_plot(points, suite))
-    if rec_file is not None:
-        rec_file.close()
-    return result
+    return rows, points
 
 
 def markdown_table(rows: list[dict]) -> str:

@@ -132,5 +132,10 @@ class RerunTraining(BaseCallback):
                  prefix=f"eval_drops/step_{int(self.num_timesteps)}", miss_m=d["miss"])
 
     def _on_training_end(self) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Finish the recording (also after an interrupted run: it then holds the training so far)."""
         if self.file is not None:
             self.file.close()
+            self.file = None

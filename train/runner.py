@@ -185,6 +185,8 @@ def train(cfg: TrainConfig | None = None, *, runs_root: Path = Path("runs"), res
                         progress_bar=progress_bar, tb_log_name="run")
     except KeyboardInterrupt:
         _save_checkpoint(model, run_dir)
+        if rerun_cb is not None:
+            rerun_cb.close()
         print(f"\ninterrupted: checkpoint saved at {model.num_timesteps} steps; resume with "
               f"chute train --resume {run_dir}", file=sys.stderr)
         raise
