@@ -71,3 +71,30 @@ class PointingControl(Controller):
         act = np.where(dist > self.deadband_m, act, 0).astype(np.int64)
         self._prev = act
         return act
+
+
+@register
+class ExcitationControl(Controller):
+    """Open-loop system-identification input: a random action (neutral included) held for a random 8-20 s.
+
+    The commands do not depend on the flight, so residual-command cross-correlations are free of feedback.
+    """
+
+    name = "excite"
+
+    def __init__(self, hold_s: tuple[float, float] = (8.0, 20.0), decision_dt_s: float = 1.0) -> None:
+        self.hold = (max(1, round(hold_s[0] / decision_dt_s)), max(1, round(hold_s[1] / decision_dt_s)))
+
+    def reset(self, seed=None, infos=None):
+        super().reset(seed)
+        self._a, self._left = None, None
+
+    def act_batch(self, obs):
+        n = len(obs)
+        if self._a is None or len(self._a) != n:
+            self._a, self._left = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
+        new = self._left <= 0
+        self._a[new] = self.rng.integers(0, N_ACTIONS, size=int(new.sum()))
+        self._left[new] = self.rng.integers(self.hold[0], self.hold[1] + 1, size=int(new.sum()))
+        self._left -= 1
+        return self._a.copy()

@@ -1,4 +1,4 @@
-"""The ``chute`` command line: demo, model, simulate, replay, validate, eval, train, synth-drop, effects,
+"""The ``chute`` command line: demo, model, simulate, replay, validate, eval, train, synth-drop, effects, sysid,
 bench.
 
 Every subcommand that prints JSON keeps its keys stable (a public contract); new keys are added, never renamed.
@@ -209,6 +209,32 @@ def _cmd_effects(args) -> int:
     return 0
 
 
+def _cmd_sysid(args) -> int:
+    from chute_env.effects import load_effect_module
+    from chute_env.sysid.pipeline import list_effects, run_sysid
+    from chute_env.sysid.report import write_report
+
+    for module in args.effect_module:
+        load_effect_module(module)
+    if args.list_effects:
+        lib = list_effects()
+        if args.json:
+            print(json.dumps(lib, indent=2))
+        else:
+            for e in lib:
+                print(f"{e['name']}: {e['description']}")
+        return 0
+    if not args.logs or not args.out:
+        raise ValueError("sysid: give LOG_DIR... and --out DIR (or --list-effects)")
+    names = args.candidates.split(",") if args.candidates else None
+    say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr))
+    result = run_sysid(args.logs, candidates=names, progress=say)
+    rep = write_report(result, Path(args.out), plots=not args.no_plots, rrd=not args.no_rrd)
+    print(json.dumps({"out": args.out, "effects": rep["effects"], "unexplained": rep["unexplained"],
+                      "remaining": rep["remaining"], "metrics": rep["metrics"]}, indent=2))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="chute",
                                 description="Guided round cargo parachute (G-12/A-22) simulator and tools")
@@ -266,6 +292,20 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--json", action="store_true")
     f.add_argument("--effect-module", action="append", default=[], help="also list effects from this module")
     f.set_defaults(func=_cmd_effects)
+
+    i = sub.add_parser("sysid", help="identify the model from measured drop logs: baseline, residuals, the missing "
+                       "effect, refit, error before/after")
+    i.add_argument("logs", nargs="*", metavar="LOG_DIR", help="drop-log folders (or folders of them)")
+    i.add_argument("--out", help="report folder: report.json, report.md, residuals.png, sysid.rrd")
+    i.add_argument("--list-effects", action="store_true", help="print the candidate effect library and exit")
+    i.add_argument("--json", action="store_true", help="with --list-effects: JSON")
+    i.add_argument("--effect-module", action="append", default=[], help="import path of a module of user effects "
+                   "(added to the candidates)")
+    i.add_argument("--candidates", help="comma-separated effect names to consider (default: the whole library)")
+    i.add_argument("--no-plots", action="store_true")
+    i.add_argument("--no-rrd", action="store_true")
+    i.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    i.set_defaults(func=_cmd_sysid)
 
     t = sub.add_parser("train", help="train an SB3 policy from a YAML config (configs/train/)")
     t.add_argument("--config", help="training config YAML")

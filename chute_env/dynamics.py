@@ -67,8 +67,8 @@ P_TAUK, P_DRVK = 27, 31
 P_CN0, P_CDV1, P_CDV2, P_BRA, P_BRF, P_BRP, P_CNA, P_TRIM = range(35, 43)
 NP = 43
 # Environment vector
-E_ZGROUND, E_DT, E_ATM, E_SEVERITY, E_WZ0, E_WDZ = range(6)
-NE = 6
+E_ZGROUND, E_DT, E_ATM, E_SEVERITY, E_WZ0, E_WDZ, E_TSCALE = range(7)  # E_TSCALE: factor on the Dryden sigmas
+NE = 7
 
 # Status codes
 FLYING, LANDED, NONFINITE, DIVERGED = 0, 1, 2, 3
@@ -305,6 +305,8 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h
             airspeed = math.sqrt(vu0 * vu0 + vu1 * vu1 + vu2 * vu2)
             heading = math.atan2(wx, wy) if wx * wx + wy * wy > 1e-6 else 0.0
             dryden_step(TURB[i], noise[i, s], x[2] - env[E_ZGROUND], airspeed, severity, h, heading, gust)
+            for j in range(3):
+                gust[j] *= env[E_TSCALE]
         for kk in range(4):
             pk, tau_k = P[i, kk], tau * sp[P_TAUK + kk]
             l0[kk] = relative_length(pk)

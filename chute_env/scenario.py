@@ -78,6 +78,8 @@ class AtmosphereConfig(_Frozen):
 
 class TurbulenceConfig(_Frozen):
     severity: Literal["none", "light", "moderate", "severe"] = "light"
+    intensity_scale: float = Field(1.0, ge=0.0, le=5.0, description="factor on the MIL-spec Dryden sigmas "
+                                   "(e.g. 0.3 for the calm morning air of a test campaign)")
 
 
 class SimConfig(_Frozen):

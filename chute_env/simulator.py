@@ -50,6 +50,7 @@ class DropSetup:
     temperature_offset_k: float = 0.0
     atmosphere: str = "isa"
     turbulence: str = "none"
+    turbulence_scale: float = 1.0  # factor on the Dryden intensities of the severity
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     thermals: np.ndarray | None = None  # (K, 4): x_c (m E), y_c (m N), radius (m), w_peak (m/s, up > 0)
     effects: tuple = ()  # ((Effect, values), ...) from chute_env.effects; applied when the drop starts
@@ -61,6 +62,8 @@ class DropSetup:
             raise ValueError(f"atmosphere {self.atmosphere!r}: allowed {sorted(ATMOSPHERE_MODELS)}")
         if self.turbulence not in SEVERITY:
             raise ValueError(f"turbulence {self.turbulence!r}: allowed {sorted(SEVERITY)}")
+        if not 0.0 <= self.turbulence_scale <= 5.0:
+            raise ValueError(f"turbulence_scale {self.turbulence_scale}: allowed [0, 5]")
         self.release_u = np.asarray(self.release_u, dtype=float)
         if self.release_u.shape != (3,) or not np.all(np.isfinite(self.release_u)):
             raise ValueError(f"release_u {self.release_u!r}: need three finite coordinates (m)")
@@ -131,7 +134,7 @@ def pack_environment(setup: DropSetup, nw: int | None = None) -> tuple[np.ndarra
     if nw > own:
         table = np.concatenate([table, np.repeat(table[-1:], nw - own, axis=0)])
     env = np.array([setup.z_ground_msl, setup.temperature_offset_k, ATMOSPHERE_MODELS[setup.atmosphere],
-                    SEVERITY[setup.turbulence], z0, dz], dtype=float)
+                    SEVERITY[setup.turbulence], z0, dz, setup.turbulence_scale], dtype=float)
     return env, table
 
 

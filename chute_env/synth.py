@@ -126,3 +126,18 @@ def write_synthetic_drop(out: Path, scenario: Scenario, controller, controller_n
     write_drop_log(out, traj, sonde, meta)
     atomic_write(Path(out) / "truth.json", json.dumps(true, indent=2) + "\n")
     return true["summary"]
+
+
+def write_campaign(out: Path, scenario: Scenario, seeds, *, uncontrolled: int = 2, effects=(),
+                   sensors: SensorConfig | None = None) -> list[Path]:
+    """A flight-test campaign: one drop log per seed in ``out/drop_NN``, the first ``uncontrolled`` flown with
+    neutral risers, the others with the open-loop ``excite`` input; all share the same hidden effects."""
+    from chute_env.agents import make_controller
+
+    paths = []
+    for k, seed in enumerate(seeds):
+        name = "none" if k < uncontrolled else "excite"
+        p = Path(out) / f"drop_{k:02d}"
+        write_synthetic_drop(p, scenario, make_controller(name), name, int(seed), effects=effects, sensors=sensors)
+        paths.append(p)
+    return paths

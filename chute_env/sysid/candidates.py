@@ -1,0 +1,128 @@
+"""Candidate effects for attribution and where their fits start, read off the baseline residuals.
+
+Each candidate is an effect of the library (or a user module) with the parameters to fit and a few starting
+points. Library effects get starts from their signatures in the baseline residual (a Welch peak for breathing,
+the extremum of the vertical-air equation error for a column, the riser whose telemetry disagrees for a PMA,
+the mean yaw-moment equation error for a rigging bias, the measured tilt for a trim angle); an effect the
+pipeline does not know starts from its defaults and from two seeded points inside its bounds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import uniform_filter1d
+
+from chute_env.effects import EFFECTS, Effect
+from chute_env.sysid.flight import GRID_DT, Flight
+from chute_env.sysid.residuals import spectral_peak, tilt_envelope
+
+
+@dataclass
+class Candidate:
+    effect: Effect
+    free: tuple[str, ...]
+    starts: list[dict[str, float]]  # full value dicts
+
+
+def _clip(effect: Effect, values: dict) -> dict:
+    """Defaults completed by ``values``, each clipped into its bounds."""
+    full = {**effect.values({}), **values}
+    return {k: float(np.clip(v, *effect.params[k].bounds)) for k, v in full.items()}
+
+
+def library_candidates(flights: list[Flight], base_res: list[dict], eq_err: list[dict], seed: int = 0,
+                       names=None) -> list[Candidate]:
+    """Candidates for every registered effect (or those in ``names``), with starts from the baseline."""
+    out = []
+    for name, eff in EFFECTS.items():
+        if names is not None and name not in names:
+            continue
+        maker = _STARTS.get(name)
+        cands = maker(eff, flights, base_res, eq_err) if maker else [_generic(eff, seed)]
+        out.extend(cands)
+    return out
+
+
+def _generic(eff: Effect, seed: int) -> Candidate:
+    rng = np.random.default_rng(seed)
+    starts = [eff.values({})]
+    for _ in range(2):
+        starts.append({k: float(rng.uniform(*p.bounds)) for k, p in eff.params.items()})
+    return Candidate(eff, tuple(eff.params), starts)
+
+
+def _breathing(eff, flights, base_res, eq_err):
+    # The frequency must start within a fraction of 1/T of the truth or the fit locks onto a neighbouring
+    # alias: scan it finely by linear regression of the high-passed vz residual on sin/cos (no replays needed).
+    peaks = [spectral_peak(r["vz_hp"]) for r in base_res]
+    f0 = float(np.median([p["peak_hz"] for p in peaks if p["peak_hz"]] or [0.15]))
+    t = np.concatenate([f.t for f in flights])
+    e = np.concatenate([np.nan_to_num(r["vz_hp"]) for r in base_res])
+    vz = float(np.mean(np.abs(np.concatenate([f.vel_u[:, 2] for f in flights]))))
+    best = (0.0, f0, 0.0, 0.0)
+    for ff in np.arange(max(0.02, f0 - 0.03), f0 + 0.03, 0.0005):
+        x = np.column_stack([np.sin(2 * np.pi * ff * t), np.cos(2 * np.pi * ff * t)])
+        c, *_ = np.linalg.lstsq(x, e, rcond=None)
+        gain = float(np.sum((x @ c) ** 2))
+        if gain > best[0]:
+            best = (gain, ff, float(np.hypot(*c)), float(math.atan2(c[1], c[0])))
+    _, ff, amp_vz, phase = best
+    # quasi-steady: vz ~ -sqrt(W / C_D) so a relative drag change a moves vz by +a |vz| / 2, in phase
+    amp = 2.0 * amp_vz / max(vz, 1.0)
+    starts = [_clip(eff, {"amplitude": a, "frequency_hz": ff, "phase_rad": phase}) for a in (amp, 1.5 * amp)]
+    return [Candidate(eff, ("amplitude", "frequency_hz", "phase_rad"), starts)]
+
+
+def _vertical_air(eff, flights, base_res, eq_err):
+    # Start at the strongest up- and downdraft of every drop's smoothed vertical-air equation error.
+    starts = []
+    for f, e in zip(flights, eq_err, strict=True):
+        w = uniform_filter1d(e["w_missing"] - np.median(e["w_missing"]), int(20 / GRID_DT), mode="nearest")
+        for k in (int(np.argmax(w)), int(np.argmin(w))):
+            for radius in (400.0, 1000.0, 2500.0):
+                starts.append(_clip(eff, {"w_peak_mps": w[k] if abs(w[k]) > 0.3 else math.copysign(1.0, w[k]),
+                                          "radius_m": radius, "x_m": f.pos_u[k, 0], "y_m": f.pos_u[k, 1]}))
+    return [Candidate(eff, ("w_peak_mps", "radius_m", "x_m", "y_m"), starts)]
+
+
+def _pma(eff, flights, base_res, eq_err):
+    err = np.zeros(4)
+    for r in base_res:
+        for k in range(4):
+            if f"l{k + 1}" in r:
+                err[k] += np.nansum(r[f"l{k + 1}"] ** 2)
+    risers = [int(np.argmax(err)) + 1] if err.any() else [1, 2, 3, 4]
+    out = []
+    for riser in risers:
+        starts = [_clip(eff, {"riser": riser, "tau_factor": tf, "drive_factor": 1.0}) for tf in (0.6, 1.8, 3.0)]
+        out.append(Candidate(eff, ("tau_factor", "drive_factor"), starts))
+    return out
+
+
+def _yaw_bias(eff, flights, base_res, eq_err):
+    cn = [float(np.nanmedian(e["cn_missing"])) for e in eq_err if "cn_missing" in e]
+    cn0 = float(np.clip(np.median(cn), -2.5e-3, 2.5e-3)) if cn else 0.0
+    return [Candidate(eff, ("cn0",), [{"cn0": cn0}, {"cn0": 0.0}])]
+
+
+def _temperature(eff, flights, base_res, eq_err):
+    return [Candidate(eff, ("delta_t_k",), [{"delta_t_k": -15.0}, {"delta_t_k": 15.0}])]
+
+
+def _control_drag(eff, flights, base_res, eq_err):
+    return [Candidate(eff, ("d1", "d2"), [{"d1": -0.05, "d2": -0.1}, {"d1": 0.05, "d2": 0.1}])]
+
+
+def _pendulum(eff, flights, base_res, eq_err):
+    tilt = float(np.median(np.concatenate([tilt_envelope(f.euler) for f in flights])))
+    trim = float(np.clip(math.degrees(tilt), 2.0, 30.0))
+    starts = [{"cn_alpha_per_rad": c, "trim_deg": trim} for c in (0.3, 1.0)]
+    return [Candidate(eff, ("cn_alpha_per_rad", "trim_deg"), starts)]
+
+
+_STARTS = {"breathing": _breathing, "vertical_air": _vertical_air, "pma_asymmetry": _pma,
+           "rigging_yaw_bias": _yaw_bias, "temperature_offset": _temperature, "control_drag": _control_drag,
+           "pendulum_instability": _pendulum}

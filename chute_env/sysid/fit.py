@@ -1,0 +1,219 @@
+"""Output-error fitting: model structures, batched residuals with a batched finite-difference Jacobian, bounded
+least squares (:func:`scipy.optimize.least_squares`) and standard errors corrected for coloured residuals.
+
+A :class:`Structure` is the model being fitted: the base factors of Eqs. 25-26 (:class:`AeroFactors`) plus zero or
+more effects, each with some parameters free and the others fixed. Parameters are scaled by their bound width so
+one finite-difference step (``FD_STEP`` of the width) suits them all.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import optimize
+
+from chute_env.effects import Effect
+from chute_env.sysid.flight import Flight
+from chute_env.sysid.replay import AERO, replay
+from chute_env.sysid.residuals import channels, normalized_parts, wind_basis
+
+FD_STEP = 1e-3
+MAX_NFEV = 25
+
+
+@dataclass
+class Term:
+    """One effect of a structure: its values, and which of them are free."""
+
+    effect: Effect
+    values: dict[str, float]
+    free: tuple[str, ...] = ()
+
+
+@dataclass
+class Structure:
+    terms: list[Term]
+
+    @classmethod
+    def base(cls, values: dict | None = None, free=("k_cd0", "k_cda", "k_cm")) -> Structure:
+        return cls([Term(AERO, AERO.values(values), tuple(free))])
+
+    def with_term(self, term: Term) -> Structure:
+        return Structure([Term(t.effect, dict(t.values), t.free) for t in self.terms] + [term])
+
+    def freeze(self, keep_free: set[str] = frozenset()) -> Structure:
+        """A copy with every parameter fixed except the effects named in ``keep_free`` (all of theirs)."""
+        return Structure([Term(t.effect, dict(t.values), t.free if t.effect.name in keep_free else ())
+                          for t in self.terms])
+
+    @property
+    def free(self) -> list[tuple[int, str]]:
+        return [(i, k) for i, t in enumerate(self.terms) for k in t.free]
+
+    def theta(self) -> np.ndarray:
+        return np.array([self.terms[i].values[k] for i, k in self.free])
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        b = np.array([self.terms[i].effect.params[k].bounds for i, k in self.free], dtype=float).reshape(-1, 2)
+        return b[:, 0], b[:, 1]
+
+    def with_theta(self, theta) -> Structure:
+        out = Structure([Term(t.effect, dict(t.values), t.free) for t in self.terms])
+        for (i, k), v in zip(self.free, theta, strict=True):
+            out.terms[i].values[k] = float(v)
+        return out
+
+    def effects(self) -> tuple:
+        return tuple((t.effect, dict(t.values)) for t in self.terms)
+
+    def names(self) -> list[str]:
+        return [t.effect.name for t in self.terms[1:]]
+
+
+@dataclass
+class Dataset:
+    """Flights with their wind bases and per-flight sample masks (held-out time)."""
+
+    flights: list[Flight]
+    masks: list[np.ndarray | None] = field(default_factory=list)
+    scales: dict | None = None
+
+    def __post_init__(self):
+        self.bases = [wind_basis(f) for f in self.flights]
+        if not self.masks:
+            self.masks = [None] * len(self.flights)
+
+    def residual_sets(self, structures: list[Structure]) -> list[list[dict]]:
+        """Residual channels of every flight for every structure, from one batched replay."""
+        jobs = [(i, s.effects()) for s in structures for i in range(len(self.flights))]
+        outs = replay(self.flights, jobs)
+        res, k = [], 0
+        for _ in structures:
+            row = []
+            for i, f in enumerate(self.flights):
+                r = channels(f, outs[k], self.bases[i])
+                if self.masks[i] is not None:
+                    r = {c: (np.where(self.masks[i], v, np.nan) if not c.startswith("_") else v)
+                         for c, v in r.items()}
+                row.append(r)
+                k += 1
+            res.append(row)
+        return res
+
+    def vectors(self, structures: list[Structure]) -> list[np.ndarray]:
+        out = []
+        for row in self.residual_sets(structures):
+            parts = [p for r in row for p in normalized_parts(r, self.scales)]
+            self.block_sizes = [len(p) for p in parts]
+            out.append(np.concatenate(parts))
+        return out
+
+    def n_eff(self, v: np.ndarray) -> float:
+        """Effective number of independent samples of a residual vector of this dataset (per channel block)."""
+        blocks = np.split(v, np.cumsum(self.block_sizes)[:-1])
+        return float(sum(effective_samples(b) for b in blocks))
+
+    def cost(self, structure: Structure) -> float:
+        v = self.vectors([structure])[0]
+        return float(v @ v)
+
+
+@dataclass
+class FitResult:
+    structure: Structure
+    cost: float
+    n: int
+    se: np.ndarray
+    n_eff: float
+    success: bool
+    nfev: int
+
+    def ci95(self) -> list[tuple[float, float]]:
+        lo, hi = self.structure.bounds()
+        th = self.structure.theta()
+        return [(float(max(lo[j], th[j] - 1.96 * self.se[j])), float(min(hi[j], th[j] + 1.96 * self.se[j])))
+                for j in range(len(th))]
+
+
+def effective_samples(v: np.ndarray) -> float:
+    """n (1 - rho1) / (1 + rho1) from the lag-1 autocorrelation of the stacked residual: the number of independent
+    samples that coloured residuals are worth (Morelli & Klein's correction, first order)."""
+    v = v[v != 0.0]
+    if len(v) < 3:
+        return float(len(v))
+    v = v - v.mean()
+    rho = float(np.dot(v[1:], v[:-1]) / max(np.dot(v, v), 1e-30))
+    rho = min(max(rho, 0.0), 0.995)
+    return len(v) * (1.0 - rho) / (1.0 + rho)
+
+
+def fit(data: Dataset, structure: Structure, *, max_nfev: int = MAX_NFEV) -> FitResult:
+    """Bounded least squares over the structure's free parameters from its current values."""
+    lo, hi = structure.bounds()
+    width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    theta0 = structure.theta()
+    if not np.all(np.isfinite(theta0)):
+        raise ValueError(f"fit: non-finite starting values {dict(zip(structure.free, theta0, strict=True))}")
+    theta0 = np.clip(theta0, lo, hi)
+    if len(theta0) == 0:
+        v = data.vectors([structure])[0]
+        return FitResult(structure, float(v @ v), len(v), np.zeros(0), data.n_eff(v), True, 1)
+    cache: dict[bytes, np.ndarray] = {}
+
+    def fun(theta):
+        key = np.asarray(theta).tobytes()
+        if key not in cache:
+            cache[key] = data.vectors([structure.with_theta(theta)])[0]
+        return cache[key]
+
+    def jac(theta):
+        f0 = fun(theta)
+        steps = FD_STEP * width
+        pts = []
+        for j in range(len(theta)):
+            th = np.array(theta, dtype=float)
+            th[j] = th[j] + steps[j] if th[j] + steps[j] <= hi[j] else th[j] - steps[j]
+            pts.append(th)
+        vs = data.vectors([structure.with_theta(p) for p in pts])
+        return np.stack([(v - f0) / (p[j] - theta[j]) for j, (v, p) in enumerate(zip(vs, pts, strict=True))],
+                        axis=1)
+
+    sol = optimize.least_squares(fun, theta0, jac=jac, bounds=(lo, hi), x_scale=width, max_nfev=max_nfev,
+                                 xtol=1e-6, ftol=1e-6)
+    best = structure.with_theta(sol.x)
+    v = fun(sol.x)
+    n = int(np.count_nonzero(v))
+    n_eff = data.n_eff(v)
+    cost = float(v @ v)
+    dof = max(n - len(theta0), 1)
+    try:
+        cov = np.linalg.pinv(sol.jac.T @ sol.jac) * cost / dof * (n / max(n_eff, 1.0))
+        se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    except np.linalg.LinAlgError:
+        se = np.full(len(theta0), math.inf)
+    return FitResult(best, cost, n, se, n_eff, bool(sol.success), int(sol.nfev))
+
+
+def jackknife_se(data: Dataset, structure: Structure) -> np.ndarray | None:
+    """Delete-one-drop jackknife standard errors of the free parameters (None with fewer than 3 drops).
+
+    Residuals of one drop share one turbulence realization, so the drop-to-drop spread is the honest measure of
+    what another campaign would give; the asymptotic errors of :func:`fit` see only the within-drop noise."""
+    n = len(data.flights)
+    if n < 3 or not structure.free:
+        return None
+    est = []
+    for k in range(n):
+        keep = [i for i in range(n) if i != k]
+        sub = Dataset([data.flights[i] for i in keep], [data.masks[i] for i in keep], data.scales)
+        est.append(fit(sub, structure, max_nfev=10).structure.theta())
+    est = np.array(est)
+    return np.sqrt((n - 1) / n * np.sum((est - est.mean(axis=0)) ** 2, axis=0))
+
+
+def best_start(data: Dataset, structures: list[Structure]) -> Structure:
+    """The structure of lowest cost among starting points (one batched replay)."""
+    vs = data.vectors(structures)
+    return structures[int(np.argmin([v @ v for v in vs]))]

@@ -1,0 +1,262 @@
+"""A measured drop, checked and reconstructed: the states an identification needs, on one uniform time grid.
+
+:func:`load_flight` reads a drop-log folder (docs/drop-log.md) and
+
+1. checks what the format reader cannot: the columns identification needs, GPS rows complete, GPS gaps, at least
+   30 s of flight, GPS velocity consistent with the GPS position track (outliers and biases named by file, line and
+   column), a dropsonde profile covering the flight;
+2. estimates the constant time offset of the IMU against the GPS from the pendulum swing, which both see: the
+   container's swing velocity R_ub [q, -p, 0] dz (rotation about a point above it) against the high-passed GPS
+   velocity, cross-correlated over lags of +-2 s; the offset is removed before smoothing;
+3. smooths every channel with a penalized cubic spline whose smoothing weight is chosen by generalized cross
+   validation (:func:`scipy.interpolate.make_smoothing_spline`); derivatives come from the spline, never from
+   differencing noisy samples.
+
+Errors (:class:`FlightDataError`) reject the log and name the file, line and column; everything the loader
+noticed but could work with is kept in ``Flight.notes``. No row is dropped silently.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import make_smoothing_spline
+
+from chute_env.droplog import DropLog, DropLogError, read_drop_log
+from chute_env.frames import euler_to_quat, r_ub_batch
+from chute_env.mass_properties import compute_mass_properties
+from chute_env.params import ConfigError, SystemParams, validate_model
+
+GRID_DT = 0.5  # s, the identification grid
+MIN_DURATION_S = 30.0
+GAP_WARN_S, GAP_ERROR_S = 3.0, 30.0
+VEL_BIAS_ERROR_MPS = 1.0  # mean |GPS velocity - d/dt GPS position| beyond this: the log is inconsistent
+VEL_OUTLIER_MPS = 6.0  # one sample this far from the position track's derivative
+MAX_OFFSET_S = 2.0
+
+
+class FlightDataError(DropLogError):
+    """A drop log cannot be used for identification; the message names the file, line and column."""
+
+
+@dataclass
+class Flight:
+    """One drop on the identification grid ``t`` (s since release at full inflation). Frames: ENU {u}."""
+
+    name: str
+    path: Path | None
+    t: np.ndarray
+    pos_u: np.ndarray  # (n, 3) container centroid, m (x, y from the log origin, z MSL)
+    vel_u: np.ndarray  # (n, 3) m/s
+    euler: np.ndarray  # (n, 3) roll, pitch, yaw (rad; yaw unwrapped), of {b} in NED
+    rates_b: np.ndarray  # (n, 3) p, q, r (rad/s); NaN columns when the log has no rates
+    yaw_rate_dot: np.ndarray  # (n,) dr/dt from the rate spline (rad/s^2)
+    acc_u: np.ndarray  # (n, 3) container acceleration from the GPS-velocity spline (m/s^2)
+    lbar: np.ndarray | None  # (n, 4) riser telemetry, None when the log has none
+    action_t: np.ndarray  # times of the commanded-action samples (s)
+    action: np.ndarray  # commanded action at those times (0-8)
+    sonde_z: np.ndarray
+    sonde_w: np.ndarray  # (m, 2) m/s
+    system: SystemParams
+    z_ground_msl: float
+    temperature_offset_k: float
+    atmosphere: str
+    target_xy: np.ndarray
+    imu_offset_s: float
+    imu_offset_corr: float
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def controlled(self) -> bool:
+        return bool(np.any(self.action != 0))
+
+    def action_at(self, times) -> np.ndarray:
+        """The commanded action held from its last sample (0 before the first)."""
+        k = np.searchsorted(self.action_t, np.asarray(times) + 1e-9, side="right") - 1
+        return np.where(k >= 0, self.action[np.clip(k, 0, None)], 0)
+
+    def quat_nb(self) -> np.ndarray:
+        return np.array([euler_to_quat(*e) for e in self.euler])
+
+
+def _line(rows: np.ndarray, i: int) -> int:
+    """File line of data row index i (the header is line 1)."""
+    return int(rows[i]) + 2
+
+
+def _spline(t, y):
+    """Smoothing spline with the weight chosen by 5-fold cross validation on a contiguous window of at most 400
+    samples (the weight depends on the sample density and the noise, both uniform along a log; a full GCV over
+    thousands of samples costs seconds)."""
+    n = len(t)
+    i0 = max(0, (n - 400) // 2)
+    tw, yw = t[i0:i0 + 400], y[i0:i0 + 400]
+    folds = np.arange(len(tw)) % 5
+    best, lam_best = np.inf, None
+    scale = np.median(np.diff(tw)) ** 3
+    for lam in scale * np.logspace(-2, 6, 17):
+        err = 0.0
+        for k in range(1, 4):  # interior folds only: the ends of a window extrapolate
+            keep = folds != k
+            err += np.sum((make_smoothing_spline(tw[keep], yw[keep], lam=lam)(tw[~keep]) - yw[~keep]) ** 2)
+        if err < best:
+            best, lam_best = err, lam
+    return make_smoothing_spline(t, y, lam=lam_best / 0.8)  # fitted on 4/5 of the samples
+
+
+def estimate_imu_offset(t_gps, vel_u, t_imu, euler, rates, dz_swing: float) -> tuple[float, float]:
+    """(offset (s), peak correlation) of IMU stamps against GPS time: IMU stamp = true time + offset."""
+    fine = np.arange(max(t_gps[0], t_imu[0]) + MAX_OFFSET_S, min(t_gps[-1], t_imu[-1]) - MAX_OFFSET_S, 0.05)
+    if len(fine) < 200:
+        return 0.0, 0.0
+
+    def highpass(tt, y):
+        k = max(1, int(round(20.0 / 0.05)))
+        return y - np.convolve(np.pad(y, (k // 2, k - 1 - k // 2), mode="edge"), np.ones(k) / k, mode="valid")
+
+    v = np.stack([highpass(fine, np.interp(fine, t_gps, vel_u[:, j])) for j in range(2)], axis=1)
+    q = np.array([euler_to_quat(*e) for e in euler])
+    r = r_ub_batch(q)
+    swing_b = np.stack([rates[:, 1], -rates[:, 0], np.zeros(len(rates))], axis=1) * dz_swing
+    swing_u = np.einsum("nij,nj->ni", r, swing_b)[:, :2]
+    lags = np.arange(-MAX_OFFSET_S, MAX_OFFSET_S + 1e-9, 0.01)
+    corr = np.empty(len(lags))
+    for k, d in enumerate(lags):
+        s = np.stack([highpass(fine, np.interp(fine + d, t_imu, swing_u[:, j])) for j in range(2)], axis=1)
+        corr[k] = np.sum(v * s) / math.sqrt(np.sum(v * v) * np.sum(s * s) + 1e-30)
+    k = int(np.argmax(corr))
+    d = lags[k]
+    if 0 < k < len(lags) - 1:  # parabola through the peak
+        c0, c1, c2 = corr[k - 1], corr[k], corr[k + 1]
+        den = c0 - 2 * c1 + c2
+        if den < 0:
+            d += 0.5 * (c0 - c2) / den * 0.01
+    return float(d), float(corr[k])
+
+
+def load_flight(folder: Path, *, name: str | None = None) -> Flight:
+    """Read, check and reconstruct one drop log (see the module docstring)."""
+    log = read_drop_log(Path(folder))
+    return flight_from_log(log, name=name or Path(folder).name)
+
+
+def flight_from_log(log: DropLog, *, name: str) -> Flight:
+    path = log.path
+    tr, tpath = log.trajectory, (path / "trajectory.csv" if path else Path("trajectory.csv"))
+    notes: list[str] = []
+    for c in ("x", "y", "z", "action"):
+        if c not in tr:
+            raise FlightDataError(f"{tpath}: line 1: column {c!r} is required for identification")
+    t = tr["t"]
+    rows = np.arange(len(t))
+    gps = np.isfinite(tr["x"])
+    for c in ("y", "z"):
+        bad = np.flatnonzero(gps != np.isfinite(tr[c]))
+        if bad.size:
+            raise FlightDataError(f"{tpath}: line {_line(rows, bad[0])}, column {c!r}: GPS fix incomplete "
+                                  f"(x {'present' if gps[bad[0]] else 'empty'}, {c} not)")
+    tg = t[gps]
+    if len(tg) < 20 or tg[-1] - tg[0] < MIN_DURATION_S:
+        raise FlightDataError(f"{tpath}: column 'x': {len(tg)} GPS fixes over {tg[-1] - tg[0] if len(tg) else 0:.1f} s;"
+                              f" identification needs at least 20 over {MIN_DURATION_S:.0f} s")
+    gaps = np.flatnonzero(np.diff(tg) > GAP_WARN_S)
+    for g in gaps:
+        i = rows[gps][g + 1]
+        msg = f"{tpath}: line {_line(rows, i)}: GPS gap of {tg[g + 1] - tg[g]:.1f} s before t = {tg[g + 1]:.2f} s"
+        if tg[g + 1] - tg[g] > GAP_ERROR_S:
+            raise FlightDataError(msg + f" (over {GAP_ERROR_S:.0f} s: the track cannot be reconstructed)")
+        notes.append(msg + " (bridged by the smoothing spline)")
+    pos = np.stack([tr[c][gps] for c in ("x", "y", "z")], axis=1)
+    pos_spl = [_spline(tg, pos[:, j]) for j in range(3)]
+    has_vel = all(c in tr and np.isfinite(tr[c][gps]).all() for c in ("vx", "vy", "vz"))
+    if has_vel:
+        vel = np.stack([tr[c][gps] for c in ("vx", "vy", "vz")], axis=1)
+        for j, c in enumerate(("vx", "vy", "vz")):
+            d = vel[:, j] - pos_spl[j].derivative()(tg)
+            core = slice(4, len(d) - 4)  # spline ends are less certain
+            if abs(np.mean(d[core])) > VEL_BIAS_ERROR_MPS:
+                raise FlightDataError(f"{tpath}: column {c!r}: GPS velocity differs from the derivative of the "
+                                      f"position track by {np.mean(d[core]):+.2f} m/s on average (allowed "
+                                      f"{VEL_BIAS_ERROR_MPS} m/s): wrong units, frame or sign?")
+            k = int(np.argmax(np.abs(d[core]))) + 4
+            if abs(d[k]) > VEL_OUTLIER_MPS:
+                raise FlightDataError(f"{tpath}: line {_line(rows[gps], k)}, column {c!r}: {vel[k, j]:.2f} m/s "
+                                      f"disagrees with the position track ({vel[k, j] - d[k]:.2f} m/s) by more "
+                                      f"than {VEL_OUTLIER_MPS} m/s")
+        vel_spl = [_spline(tg, vel[:, j]) for j in range(3)]
+    else:
+        notes.append(f"{tpath}: no complete GPS velocity columns; velocity from the position spline")
+        vel_spl = [s.derivative() for s in pos_spl]
+
+    if log.wind["z"].size < 2:
+        raise FlightDataError(f"{path / 'wind.csv' if path else 'wind.csv'}: need at least two sonde levels")
+    meta = log.meta
+    mpath = path / "meta.json" if path else Path("meta.json")
+    try:
+        system = validate_model(SystemParams, meta.get("system", {}), source=str(mpath) + ": system")
+    except ConfigError as exc:
+        raise FlightDataError(str(exc)) from None
+    if "drop_zone_elevation_m" not in meta:
+        raise FlightDataError(f"{mpath}: key 'drop_zone_elevation_m' is required")
+    atm = meta.get("atmosphere", {})
+    z_lo, z_hi = float(log.wind["z"][0]), float(log.wind["z"][-1])
+    if z_lo > pos[:, 2].min() + 50.0 or z_hi < pos[:, 2].max() - 50.0:
+        notes.append(f"wind.csv: the sonde covers {z_lo:.0f}-{z_hi:.0f} m, the flight {pos[:, 2].min():.0f}-"
+                     f"{pos[:, 2].max():.0f} m; held constant outside")
+
+    grid = np.arange(math.ceil(tg[0] / GRID_DT) * GRID_DT, tg[-1] + 1e-9, GRID_DT)
+    imu_cols = ("roll", "pitch", "yaw")
+    if not all(c in tr for c in imu_cols):
+        raise FlightDataError(f"{tpath}: line 1: attitude columns roll, pitch, yaw are required for identification")
+    imu = np.isfinite(tr["roll"]) & np.isfinite(tr["pitch"]) & np.isfinite(tr["yaw"])
+    ti = t[imu]
+    if len(ti) < 20:
+        raise FlightDataError(f"{tpath}: column 'roll': {len(ti)} attitude samples; need at least 20")
+    eul = np.stack([tr["roll"][imu], tr["pitch"][imu], np.unwrap(tr["yaw"][imu])], axis=1)
+    has_rates = all(c in tr for c in ("p", "q", "r")) and np.all(np.isfinite(np.stack(
+        [tr[c][imu] for c in ("p", "q", "r")])))
+    rates = np.stack([tr[c][imu] for c in ("p", "q", "r")], axis=1) if has_rates else None
+    offset, corr = 0.0, 0.0
+    if has_rates:
+        mp = compute_mass_properties(system)
+        dz = mp.components[3].z_m - mp.z_g_m  # container below the c.g.
+        offset, corr = estimate_imu_offset(tg, np.stack([s(tg) for s in vel_spl], axis=1), ti, eul, rates, dz)
+        if corr < 0.3:
+            notes.append(f"IMU time offset not estimated (swing correlation {corr:.2f} < 0.3); none applied")
+            offset = 0.0
+        else:
+            notes.append(f"IMU clock ahead of GPS by {offset:+.3f} s (swing correlation {corr:.2f}); removed")
+    ti = ti - offset
+    eul_spl = [_spline(ti, eul[:, j]) for j in range(3)]
+    if has_rates:
+        rate_spl = [_spline(ti, rates[:, j]) for j in range(3)]
+        rates_g = np.stack([s(grid) for s in rate_spl], axis=1)
+        rdot = rate_spl[2].derivative()(grid)
+    else:
+        notes.append(f"{tpath}: no body rates; the yaw equation error is not available")
+        rates_g, rdot = np.full((len(grid), 3), np.nan), np.full(len(grid), np.nan)
+
+    lbar = None
+    if all(c in tr for c in ("l1", "l2", "l3", "l4")):
+        tel = np.isfinite(tr["l1"])
+        if tel.sum() >= 20:
+            lbar = np.clip(np.stack([np.interp(grid, t[tel], tr[f"l{k}"][tel]) for k in range(1, 5)], axis=1),
+                           0.0, 1.0)
+    if lbar is None:
+        notes.append(f"{tpath}: no riser telemetry; riser lengths from the commands and the nominal PMA model")
+    act = np.isfinite(tr["action"])
+    return Flight(
+        name=name, path=path, t=grid,
+        pos_u=np.stack([s(grid) for s in pos_spl], axis=1), vel_u=np.stack([s(grid) for s in vel_spl], axis=1),
+        euler=np.stack([s(grid) for s in eul_spl], axis=1), rates_b=rates_g, yaw_rate_dot=rdot,
+        acc_u=np.stack([s.derivative()(grid) for s in vel_spl], axis=1), lbar=lbar,
+        action_t=t[act], action=tr["action"][act].astype(int),
+        sonde_z=np.asarray(log.wind["z"], float), sonde_w=np.stack([log.wind["wx"], log.wind["wy"]], axis=1),
+        system=system, z_ground_msl=float(meta["drop_zone_elevation_m"]),
+        temperature_offset_k=float(atm.get("temperature_offset_k", 0.0)), atmosphere=str(atm.get("model", "isa")),
+        target_xy=np.asarray(meta.get("target_m", [0.0, 0.0]), float), imu_offset_s=offset, imu_offset_corr=corr,
+        notes=notes,
+    )

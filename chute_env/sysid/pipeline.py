@@ -1,0 +1,333 @@
+"""``chute sysid``: baseline identification, residual analysis, attribution, refit, and the report's content.
+
+1. Baseline (the paper's two-step identification, Eqs. 25-27): k_CD0 and k_CDalpha on the uncontrolled drops
+   (k_Cm held: the angle of attack stays near zero), then all three factors on all fitting drops from there. The
+   cost is Eq. 27's position error in the least-squares sense, extended with the other measured channels
+   (:mod:`chute_env.sysid.residuals`).
+2. Residual tests on the baseline: whiteness, Welch peaks, cross-correlation with the riser commands, correlation
+   with candidate regressors, equation errors.
+3. Attribution by forward selection: every candidate effect is fitted (with k_CD0) on the fitting drops; its
+   error-reduction ratio ERR = 1 - J_heldout(with) / J_heldout(without) is measured on the held-out drops (or the
+   held-out last ``HOLDOUT_TIME_FRACTION`` of a single drop), over all channels and per channel. The best
+   candidate is kept when ERR >= ``ERR_TOTAL_CLAIM`` overall or >= ``ERR_MIN`` in one channel (an effect may
+   touch two channels of a dozen), the overall ERR is at least ``ERR_TOTAL_MIN``, and the F-test on the fitting
+   drops (effective sample size of coloured residuals) gives p < ``F_P``; base factors and kept effects are
+   refitted together and the search repeats on top of them, up to ``MAX_EFFECTS``.
+4. Refit of the base factors and the kept effects together, with standard errors and 95 % intervals.
+5. What remains: the same tests on the final residual and a sparse regression (:mod:`chute_env.sysid.sparse`);
+   ``unexplained`` is true when a significant structure remains that no candidate explained.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from chute_env.effects import EFFECTS, load_effect_module
+from chute_env.sysid import fit as fitmod
+from chute_env.sysid.candidates import library_candidates
+from chute_env.sysid.fit import Dataset, Structure, Term
+from chute_env.sysid.flight import Flight, FlightDataError, load_flight
+from chute_env.sysid.replay import AERO, replay
+from chute_env.sysid.residuals import (
+    channel_costs,
+    command_xcorr,
+    equation_errors,
+    mean_metrics,
+    metrics,
+    residual_scales,
+    spectral_peak,
+    tilt_envelope,
+    whiteness,
+)
+from chute_env.sysid.sparse import sparse_residual_model
+
+ERR_MIN = 0.3  # held-out cost reduction in the channel the candidate helps most
+ERR_TOTAL_CLAIM = 0.05  # ... or over all channels together
+ERR_TOTAL_MIN = 0.01  # and the held-out cost over all channels must fall at least this much
+F_P = 1e-3
+MAX_EFFECTS = 3
+HOLDOUT_TIME_FRACTION = 0.4
+XCORR_FACTOR = 2.0  # a command cross-correlation counts when it exceeds this many 99 % white-noise bands
+PEAK_PROMINENCE = 20.0
+SPARSE_R2 = 0.25
+
+
+def find_logs(paths) -> list[Path]:
+    """Drop-log folders: each path is one, or a folder whose sub-folders are (sorted)."""
+    out = []
+    for p in map(Path, paths):
+        if (p / "trajectory.csv").is_file():
+            out.append(p)
+        elif p.is_dir() and any((c / "trajectory.csv").is_file() for c in p.iterdir()):
+            out.extend(sorted(c for c in p.iterdir() if (c / "trajectory.csv").is_file()))
+        else:
+            raise FlightDataError(f"{p}: not a drop-log folder (no trajectory.csv) nor a folder of them")
+    return out
+
+
+@dataclass
+class Split:
+    fit: Dataset
+    heldout: Dataset
+    fit_names: list[str]
+    heldout_names: list[str]
+    by_time: bool
+
+
+def split(flights: list[Flight]) -> Split:
+    """Every third drop (sorted by name) is held out; a single drop is split in time instead."""
+    if len(flights) == 1:
+        f = flights[0]
+        cut = f.t >= f.t[0] + (1.0 - HOLDOUT_TIME_FRACTION) * (f.t[-1] - f.t[0])
+        return Split(Dataset([f], [~cut]), Dataset([f], [cut]), [f.name], [f.name], True)
+    idx = list(range(len(flights)))
+    held = [i for i in idx if i % 3 == 2] or [idx[-1]]
+    fit = [i for i in idx if i not in held]
+    return Split(Dataset([flights[i] for i in fit]), Dataset([flights[i] for i in held]),
+                 [flights[i].name for i in fit], [flights[i].name for i in held], False)
+
+
+def two_step_baseline(data: Dataset, prior: dict) -> tuple[Structure, list[dict], dict]:
+    """Eqs. 25-27 two-step identification; returns the structure, a log of both steps and the channel scales.
+
+    The channel scales come from the residuals of a first pass of step 1 at the measurement scales (one
+    relaxation iteration of the output-error method); both steps then run with them."""
+    unc = [i for i, f in enumerate(data.flights) if not f.controlled]
+    steps = []
+    s = Structure.base(prior, free=("k_cd0", "k_cda"))
+    step1 = Dataset([data.flights[i] for i in unc], scales=data.scales) if unc else data
+    r0 = fitmod.fit(step1, s)
+    scales = residual_scales([r for r in data.residual_sets([r0.structure])[0]])
+    data.scales = step1.scales = scales
+    r1 = fitmod.fit(step1, r0.structure)
+    steps.append({"step": 1, "drops": [f.name for f in step1.flights], "free": ["k_cd0", "k_cda"],
+                  "values": dict(r1.structure.terms[0].values), "cost": r1.cost})
+    s2 = Structure([Term(AERO, dict(r1.structure.terms[0].values), ("k_cd0", "k_cda", "k_cm"))])
+    r2 = fitmod.fit(data, s2)
+    steps.append({"step": 2, "drops": [f.name for f in data.flights], "free": ["k_cd0", "k_cda", "k_cm"],
+                  "values": dict(r2.structure.terms[0].values), "cost": r2.cost})
+    return r2.structure, steps, scales
+
+
+def f_test(j0: float, j1: float, p_extra: int, n_eff: float, p_total: int) -> float:
+    """p-value of the cost drop j0 -> j1 for p_extra parameters, with n_eff effective samples."""
+    if j1 <= 0 or j0 <= j1 or p_extra <= 0:
+        return 1.0
+    dof = max(n_eff - p_total, 1.0)
+    f = ((j0 - j1) / p_extra) / (j1 / dof)
+    return float(stats.f.sf(f, p_extra, dof))
+
+
+def score(r: dict) -> float:
+    """A candidate's held-out evidence over the claim thresholds: >= 1 when it cuts the held-out cost by
+    ``ERR_MIN`` in its best channel or by ``ERR_TOTAL_CLAIM`` over all channels."""
+    if r["err_heldout"] <= 0.0:
+        return r["err_heldout"] / ERR_TOTAL_CLAIM
+    return max(r["err_channel_max"] / ERR_MIN, r["err_heldout"] / ERR_TOTAL_CLAIM)
+
+
+def with_free(structure: Structure, free_of: dict) -> Structure:
+    """A copy with all base factors and the effects' fitted parameters (``free_of``) free."""
+    out = structure.freeze()
+    out.terms[0].free = ("k_cd0", "k_cda", "k_cm")
+    for t in out.terms[1:]:
+        t.free = free_of.get(t.effect.name, ())
+    return out
+
+
+def refit_all(data: Dataset, structure: Structure, free_of: dict) -> Structure:
+    """Refit base factors and kept effects together before the next round searches on top of them."""
+    return fitmod.fit(data, with_free(structure, free_of)).structure
+
+
+def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: dict, k_cd0_prior: float) -> dict:
+    """Fit one candidate on top of ``current`` (effect parameters and k_CD0 free) and score it on the held-out
+    drops: overall and per channel (an effect may touch two channels of a dozen)."""
+    starts = []
+    for k_cd0 in (current.terms[0].values["k_cd0"], k_cd0_prior):  # the baseline may have absorbed the effect
+        base = current.freeze()
+        base.terms[0].free = ("k_cd0",)
+        base.terms[0].values["k_cd0"] = k_cd0
+        starts += [base.with_term(Term(cand.effect, dict(v), cand.free)) for v in cand.starts]
+    res = fitmod.fit(sp.fit, fitmod.best_start(sp.fit, starts))
+    ho = channel_costs(sp.heldout.residual_sets([res.structure])[0], sp.heldout.scales)
+    j_ho, j_ho0 = sum(ho.values()), sum(ho0.values())
+    err_ch = {c: 1.0 - ho[c] / ho0[c] for c in ho if ho0.get(c, 0.0) > 0}
+    p = f_test(j_fit0, res.cost, len(cand.free), res.n_eff, len(res.structure.free))
+    return {"name": cand.effect.name, "structure": res.structure, "fit_cost": res.cost, "heldout_cost": j_ho,
+            "heldout_channels": ho, "err_heldout": 1.0 - j_ho / j_ho0 if j_ho0 > 0 else 0.0,
+            "err_heldout_by_channel": err_ch, "err_channel_max": max(err_ch.values(), default=0.0),
+            "err_fit": 1.0 - res.cost / j_fit0 if j_fit0 > 0 else 0.0, "f_p": p,
+            "params": dict(res.structure.terms[-1].values)}
+
+
+def _metrics(data: Dataset, structure: Structure) -> dict:
+    rows = data.residual_sets([structure])[0]
+    outs = replay(data.flights, [(i, structure.effects()) for i in range(len(data.flights))])
+    per = []
+    for f, o, r, m in zip(data.flights, outs, rows, data.masks, strict=True):
+        if m is not None:
+            r = {k: (np.where(m, v, np.nan) if not k.startswith("_") else v) for k, v in r.items()}
+            r["x"], r["y"], r["z"] = (np.nan_to_num(r[c])[m] for c in ("x", "y", "z"))
+        per.append(metrics(f, o, r))
+    return mean_metrics(per)
+
+
+def residual_tests(data: Dataset, structure: Structure) -> dict:
+    """Whiteness, spectral peak and command cross-correlation of the vz and heading residuals, and regressor
+    correlations of the vz residual, pooled over the drops of ``data``."""
+    rows = data.residual_sets([structure])[0]
+    out = {}
+    for ch in ("vz", "r", "tilt"):
+        per = []
+        for f, r in zip(data.flights, rows, strict=True):
+            if ch not in r:
+                continue
+            e = r[ch]
+            per.append({"whiteness": whiteness(e), "spectral_peak": spectral_peak(e),
+                        "command_xcorr": command_xcorr(f, e)})
+        out[ch] = per
+    reg = {}
+    for f, r in zip(data.flights, rows, strict=True):
+        e = r["vz"]
+        ok = np.isfinite(e)
+        cmd = (f.lbar if f.lbar is not None else np.zeros((len(f.t), 4))).sum(axis=1)
+        cands = {"altitude": f.pos_u[:, 2], "time": f.t, "tilt": tilt_envelope(f.euler), "riser_state": cmd,
+                 "dynamic_pressure": f.vel_u[:, 2] ** 2}
+        for k, v in cands.items():
+            if np.std(v[ok]) > 0 and np.std(e[ok]) > 0:
+                reg.setdefault(k, []).append(float(np.corrcoef(v[ok], e[ok])[0, 1]))
+    out["vz_regressor_correlation"] = {k: float(np.mean(v)) for k, v in reg.items()}
+    return out
+
+
+def remaining_structure(data: Dataset, structure: Structure) -> list[str]:
+    """Signatures of what the model still misses (empty when the residual shows none of them)."""
+    tests = residual_tests(data, structure)
+    found = []
+    for ch in ("vz", "r"):
+        for f, t in zip(data.flights, tests[ch], strict=True):
+            xc = t["command_xcorr"]
+            for riser, v in xc["max_by_riser"].items():
+                if abs(v) > XCORR_FACTOR * xc["band99_by_riser"][riser]:
+                    found.append(f"{ch} residual correlates with {riser}'s command ({v:+.2f}) in {f.name}")
+            pk = t["spectral_peak"]
+            if pk["prominence"] and pk["prominence"] > PEAK_PROMINENCE:
+                found.append(f"{ch} residual has a spectral peak at {pk['peak_hz']:.3f} Hz ({pk['prominence']:.0f}x "
+                             f"the median level) in {f.name}")
+    return found
+
+
+def _sp_vector(flight: Flight, structure: Structure) -> np.ndarray:
+    from chute_env import dynamics as dyn
+
+    sp = dyn.pack_system(flight.system)
+    for eff, vals in structure.effects():
+        eff.modify_params(sp, vals)
+    return sp
+
+
+def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progress=None) -> dict:
+    """The whole pipeline on drop-log folders; returns the report (see :mod:`chute_env.sysid.report`)."""
+    say = progress or (lambda msg: None)
+    for m in effect_modules:
+        load_effect_module(m)
+    logs = find_logs(paths)
+    if not logs:
+        raise FlightDataError("no drop logs given")
+    flights = [load_flight(p, name=p.name) for p in logs]
+    sp = split(flights)
+    say(f"{len(flights)} drops: fitting on {sp.fit_names}, held out {sp.heldout_names}"
+        + (" (held-out time)" if sp.by_time else ""))
+    prior = {k: getattr(flights[0].system.aero, k) for k in ("k_cd0", "k_cda", "k_cm")}
+    baseline, steps, scales = two_step_baseline(sp.fit, prior)
+    sp.heldout.scales = scales
+    say(f"baseline {baseline.terms[0].values}")
+    current = baseline
+    j_fit = sp.fit.cost(current)
+    ho = channel_costs(sp.heldout.residual_sets([current])[0], scales)
+    base_rows = sp.fit.residual_sets([current])[0]
+    eq = [equation_errors(f, _sp_vector(f, current)) for f in sp.fit.flights]
+    cands = library_candidates(sp.fit.flights, base_rows, eq, seed=seed, names=candidates)
+    rounds = []
+    free_of: dict[str, tuple[str, ...]] = {}
+    for _ in range(MAX_EFFECTS):
+        used = set(current.names())
+        scored = [evaluate_candidate(sp, current, c, j_fit, ho, prior["k_cd0"]) for c in cands
+                  if c.effect.name not in used]
+        if not scored:
+            break
+        scored.sort(key=lambda r: -score(r))
+        rounds.append([{k: v for k, v in r.items() if k != "structure"} | {"score": score(r)} for r in scored])
+        top = scored[0]
+        say(f"best candidate {top['name']}: held-out ERR {top['err_heldout']:.3f} (best channel "
+            f"{top['err_channel_max']:.3f}), F-test p {top['f_p']:.2g}")
+        if score(top) < 1.0 or top["err_heldout"] < ERR_TOTAL_MIN or top["f_p"] > F_P:
+            break
+        free_of[top["name"]] = top["structure"].terms[-1].free
+        current = refit_all(sp.fit, top["structure"], free_of)
+        j_fit = sp.fit.cost(current)
+        ho = channel_costs(sp.heldout.residual_sets([current])[0], scales)
+    result = fitmod.fit(sp.fit, with_free(current, free_of))
+    final = result.structure
+    se_jack = fitmod.jackknife_se(sp.fit, final)
+    if se_jack is not None:
+        result.se = np.maximum(result.se, se_jack)
+    remaining = remaining_structure(sp.heldout, final) + remaining_structure(sp.fit, final)
+    sparse = sparse_residual_model(sp.fit, sp.heldout, final)
+    if sparse["heldout_r2"] is not None and sparse["heldout_r2"] > SPARSE_R2:
+        remaining.append(f"sparse regression explains {sparse['heldout_r2']:.0%} of the held-out vz residual: "
+                         f"{sparse['terms']}")
+    ci = result.ci95()
+    free = final.free
+    effects = []
+    for i, t in enumerate(final.terms[1:], start=1):
+        params = {}
+        for k, v in t.values.items():
+            j = free.index((i, k)) if (i, k) in free else None
+            params[k] = {"value": v, "ci95": list(ci[j]) if j is not None else [v, v],
+                         "se": float(result.se[j]) if j is not None else 0.0, "fitted": j is not None}
+        effects.append({"name": t.effect.name, "params": params})
+    base_ci = {k: {"value": final.terms[0].values[k], "ci95": list(ci[free.index((0, k))]),
+                   "se": float(result.se[free.index((0, k))])} for k in ("k_cd0", "k_cda", "k_cm")}
+    return {
+        "drops": {"fit": sp.fit_names, "heldout": sp.heldout_names, "heldout_by_time": sp.by_time},
+        "loader_notes": {f.name: f.notes for f in flights},
+        "imu_time_offset_s": {f.name: f.imu_offset_s for f in flights},
+        "baseline": {"steps": steps, "factors": baseline.terms[0].values},
+        "factors": base_ci,
+        "effects": effects,
+        "unexplained": bool(remaining),
+        "remaining": remaining,
+        "attribution": rounds,
+        "sparse_regression": sparse,
+        "metrics": {"before": {"fit": _metrics(sp.fit, baseline), "heldout": _metrics(sp.heldout, baseline)},
+                    "after": {"fit": _metrics(sp.fit, final), "heldout": _metrics(sp.heldout, final)}},
+        "residual_tests": {"before": _jsonable(residual_tests(sp.heldout, baseline)),
+                           "after": _jsonable(residual_tests(sp.heldout, final))},
+        "channel_scales": scales,
+        "thresholds": {"err_min": ERR_MIN, "err_total_claim": ERR_TOTAL_CLAIM, "err_total_min": ERR_TOTAL_MIN,
+                       "f_p": F_P, "max_effects": MAX_EFFECTS,
+                       "xcorr_bands": XCORR_FACTOR, "peak_prominence": PEAK_PROMINENCE, "sparse_r2": SPARSE_R2},
+        "_structures": {"before": baseline, "after": final, "split": sp},
+    }
+
+
+def _jsonable(o):
+    if isinstance(o, dict):
+        return {k: _jsonable(v) for k, v in o.items()}
+    if isinstance(o, list):
+        return [_jsonable(v) for v in o]
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
+
+
+def list_effects() -> list[dict]:
+    """The candidate library as ``chute sysid --list-effects --json`` prints it."""
+    return [e.describe() for e in EFFECTS.values()]

@@ -1,0 +1,105 @@
+"""Replay measured drops through the model: many (drop, parameter set) pairs in one batched simulation.
+
+A replay starts at the first grid time of the flight from the smoothed measured state (full inflation: position,
+velocity, attitude and body rates of the log), flies in the dropsonde wind without turbulence, and is driven by the
+recorded commands; the PMA pressures follow the model from the commands, so riser lag and asymmetry show up against
+the riser telemetry. Parameters reach the model as effects (:mod:`chute_env.effects`); the base factors of
+Eqs. 25-26 travel as the internal effect :class:`AeroFactors`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from chute_env import dynamics as dyn
+from chute_env.effects import Effect, Param
+from chute_env.frames import euler_to_quat, quat_to_euler, r_ub_batch
+from chute_env.mass_properties import compute_mass_properties
+from chute_env.simulator import DropSetup, SimulationError, Simulator
+from chute_env.sysid.flight import GRID_DT, Flight
+from chute_env.wind import WindProfile
+
+
+class AeroFactors(Effect):
+    """The identification factors of Eqs. 25-26 (Table 4): k_CD0, k_CDalpha, k_Cm."""
+
+    name = "aero_factors"
+    description = "Table-4 factors of Eqs. 25-26"
+    params = {"k_cd0": Param(1.2, (0.6, 2.0), "-"), "k_cda": Param(1.25, (0.0, 3.0), "-"),
+              "k_cm": Param(0.6, (0.0, 3.0), "-")}
+
+    def modify_params(self, sp, v):
+        sp[dyn.P_KCD0], sp[dyn.P_KCDA], sp[dyn.P_KCM] = v["k_cd0"], v["k_cda"], v["k_cm"]
+
+
+AERO = AeroFactors()
+
+
+@dataclass
+class ReplayOutput:
+    """Model outputs on the flight's grid (time index first): container position/velocity (ENU), Euler angles (yaw
+    unwrapped), body rates, riser lengths; ``valid`` is False after a replay diverged."""
+
+    pos_u: np.ndarray
+    vel_u: np.ndarray
+    euler: np.ndarray
+    rates_b: np.ndarray
+    lbar: np.ndarray
+    n_flying: int  # grid samples up to and including the replay's touchdown
+    valid: bool = True
+
+
+def initial_setup(flight: Flight, effects) -> DropSetup:
+    """The replay's DropSetup: smoothed measured state at the flight's first grid time, sonde wind, no gusts."""
+    mp = compute_mass_properties(flight.system)
+    z_pl = mp.components[3].z_m
+    roll, pitch, yaw = flight.euler[0]
+    r = r_ub_batch(euler_to_quat(roll, pitch, yaw)[None])[0]
+    omega = np.nan_to_num(flight.rates_b[0])
+    pos_o = flight.pos_u[0] - r[:, 2] * z_pl
+    vel_o = flight.vel_u[0] - r @ np.cross(omega, [0.0, 0.0, z_pl])
+    return DropSetup(
+        system=flight.system, wind=WindProfile(flight.sonde_z, flight.sonde_w), release_u=pos_o,
+        z_ground_msl=flight.z_ground_msl, heading_rad=float(yaw), roll_rad=float(roll), pitch_rad=float(pitch),
+        velocity_u=vel_o, omega_b=omega, temperature_offset_k=flight.temperature_offset_k,
+        atmosphere=flight.atmosphere, turbulence="none", effects=tuple(effects),
+    )
+
+
+def replay(flights: list[Flight], jobs: list[tuple[int, tuple]]) -> list[ReplayOutput]:
+    """Replay each job (flight index, ((Effect, values), ...)) in one batch; outputs on each flight's grid."""
+    setups = [initial_setup(flights[i], eff) for i, eff in jobs]
+    n_steps = max(len(flights[i].t) for i, _ in jobs) - 1
+    sim = Simulator(physics_dt=0.05, decision_dt=GRID_DT, record=False, max_time_s=n_steps * GRID_DT + 1.0)
+    sim.reset(setups)
+    n = len(jobs)
+    x_hist = np.empty((n_steps + 1, n, dyn.NX))
+    l_hist = np.empty((n_steps + 1, n, 4))
+    x_hist[0], l_hist[0] = sim.X, sim.lbar
+    n_flying = np.full(n, n_steps + 1)
+    valid = np.ones(n, dtype=bool)
+    acts = np.stack([flights[i].action_at(flights[i].t[0] + GRID_DT * (np.arange(n_steps) + 0.5))
+                     if len(flights[i].t) > 1 else np.zeros(n_steps, int) for i, _ in jobs], axis=1)
+    for k in range(n_steps):
+        try:
+            sim.step(acts[k])
+        except SimulationError:
+            valid &= sim.status < dyn.NONFINITE
+            sim.status[~valid] = dyn.LANDED  # freeze the diverged ones, keep the others flying
+            sim.X[~valid] = x_hist[k][~valid]
+        x_hist[k + 1], l_hist[k + 1] = sim.X, sim.lbar
+        n_flying = np.where((n_flying > k + 1) & sim.done, k + 2, n_flying)
+    out = []
+    for j, (i, _) in enumerate(jobs):
+        m = len(flights[i].t)
+        x = x_hist[:m, j]
+        pos, vel = sim.payload_position_velocity_u(x, j)
+        eul = quat_to_euler(x[:, 3:7])
+        eul[:, 2] = np.unwrap(eul[:, 2])
+        eul[:, 2] += 2 * math.pi * round((flights[i].euler[0, 2] - eul[0, 2]) / (2 * math.pi))
+        out.append(ReplayOutput(pos, vel, eul, x[:, 10:13].copy(), l_hist[:m, j].copy(),
+                                min(m, int(n_flying[j])), bool(valid[j])))
+    return out

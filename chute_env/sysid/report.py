@@ -1,0 +1,192 @@
+"""The identification report: report.json, report.md, plots and a Rerun overlay of measured, before and after.
+
+``report.json`` keys (a public contract; add, never rename):
+
+- ``effects``: ``[{"name", "params": {NAME: {"value", "ci95": [lo, hi], "se", "fitted"}}}]``, empty when none is
+  supported; ``factors``: the base factors k_cd0, k_cda, k_cm likewise;
+- ``unexplained``: true when a significant residual structure remains that no candidate explains, with
+  ``remaining`` (its signature, in words) and ``sparse_regression``;
+- ``metrics``: ``before`` / ``after``, each with ``fit`` and ``heldout`` blocks of ``position_rms_m``,
+  ``descent_rate_rms_mps``, ``heading_rms_deg``, ``touchdown_miss_m``;
+- ``residual_tests`` (whiteness, spectral peak, command cross-correlation; before / after on the held-out drops),
+  ``attribution`` (every round's candidates and their scores), ``baseline`` (the two steps), ``drops``,
+  ``loader_notes``, ``imu_time_offset_s``, ``channel_scales``, ``thresholds``, ``chute_env_version``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from chute_env import __version__
+from chute_env.fileio import atomic_write
+from chute_env.sysid.fit import Dataset, Structure
+from chute_env.sysid.replay import replay
+from chute_env.sysid.residuals import channels, tilt_envelope
+
+METRIC_NAMES = ("position_rms_m", "descent_rate_rms_mps", "heading_rms_deg", "touchdown_miss_m")
+
+
+def replay_columns(data: Dataset, structure: Structure) -> list[dict]:
+    """Drop-log-like columns of each flight's replay, horizontal position with the reconstructed wind."""
+    outs = replay(data.flights, [(i, structure.effects()) for i in range(len(data.flights))])
+    cols = []
+    for f, o, b in zip(data.flights, outs, data.bases, strict=True):
+        c = channels(f, o, b)["_wind_correction"]
+        pos = o.pos_u.copy()
+        pos[:, :2] += b @ c
+        cols.append(_columns(f.t, pos, o.vel_u, o.euler, o.rates_b, o.lbar))
+    return cols
+
+
+def measured_columns(flight) -> dict:
+    lb = flight.lbar if flight.lbar is not None else np.zeros((len(flight.t), 4))
+    return _columns(flight.t, flight.pos_u, flight.vel_u, flight.euler, flight.rates_b, lb)
+
+
+def _columns(t, pos, vel, eul, rates, lbar) -> dict:
+    out = {"t": t, "x": pos[:, 0], "y": pos[:, 1], "z": pos[:, 2], "vx": vel[:, 0], "vy": vel[:, 1],
+           "vz": vel[:, 2], "roll": eul[:, 0], "pitch": eul[:, 1], "yaw": np.angle(np.exp(1j * eul[:, 2])),
+           "p": rates[:, 0], "q": rates[:, 1], "r": rates[:, 2]}
+    for k in range(4):
+        out[f"l{k + 1}"] = lbar[:, k]
+    return out
+
+
+def public(report: dict) -> dict:
+    """The JSON-able part of a pipeline result."""
+    out = {k: v for k, v in report.items() if not k.startswith("_")}
+    out["chute_env_version"] = __version__
+    return _clean(out)
+
+
+def _clean(o):
+    if isinstance(o, dict):
+        return {str(k): _clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_clean(v) for v in o]
+    if isinstance(o, (np.floating, np.integer)):
+        o = o.item()
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
+
+
+def markdown(rep: dict) -> str:
+    m = rep["metrics"]
+    lines = ["# System identification report", "",
+             f"Fitting drops: {', '.join(rep['drops']['fit'])}; held out: {', '.join(rep['drops']['heldout'])}"
+             + (" (held-out time: the last part of the drop)" if rep["drops"]["heldout_by_time"] else "") + ".", "",
+             "## Effects", ""]
+    if rep["effects"]:
+        lines += ["| effect | parameter | value | 95 % interval |", "|---|---|---|---|"]
+        for e in rep["effects"]:
+            for k, p in e["params"].items():
+                ci = f"[{p['ci95'][0]:.4g}, {p['ci95'][1]:.4g}]" if p["fitted"] else "(fixed)"
+                lines.append(f"| {e['name']} | {k} | {p['value']:.4g} | {ci} |")
+    else:
+        lines.append("No candidate effect is supported by the held-out drops.")
+    lines += ["", "## Base factors (Eqs. 25-26, Table 4 style)", "", "| factor | value | 95 % interval |",
+              "|---|---|---|"]
+    for k, p in rep["factors"].items():
+        lines.append(f"| {k} | {p['value']:.4g} | [{p['ci95'][0]:.4g}, {p['ci95'][1]:.4g}] |")
+    lines += ["", "## Error before and after", "", "| metric | fit, before | fit, after | held-out, before | "
+              "held-out, after |", "|---|---|---|---|---|"]
+    for k in METRIC_NAMES:
+        lines.append(f"| {k} | {m['before']['fit'][k]:.3g} | {m['after']['fit'][k]:.3g} | "
+                     f"{m['before']['heldout'][k]:.3g} | {m['after']['heldout'][k]:.3g} |")
+    lines += ["", "Positions use the horizontal wind reconstructed from each drop's GPS track (docs/sysid.md).", "",
+              "## What remains", ""]
+    if rep["unexplained"]:
+        lines.append("A significant residual remains that no candidate explains:")
+        lines += [f"- {r}" for r in rep["remaining"]]
+    else:
+        lines.append("No significant structure remains in the residual (spectral peaks, command correlation, "
+                     "sparse regression).")
+    lines += ["", "## Attribution (first round, by held-out evidence)", "",
+              "| candidate | held-out ERR | best channel | its ERR | fit ERR |", "|---|---|---|---|---|"]
+    for c in (rep["attribution"][0] if rep["attribution"] else []):
+        ch = max(c["err_heldout_by_channel"], key=c["err_heldout_by_channel"].get)
+        lines.append(f"| {c['name']} | {c['err_heldout']:.3f} | {ch} | {c['err_channel_max']:.3f} | "
+                     f"{c['err_fit']:.3f} |")
+    lines += ["", "## Loader notes", ""]
+    for name, notes in rep["loader_notes"].items():
+        lines += [f"- {name}: {n}" for n in notes] or [f"- {name}: none"]
+    return "\n".join(lines) + "\n"
+
+
+def plot(rep: dict, result: dict, path: Path) -> None:
+    """Measured, before and after for every held-out drop: altitude error, descent rate, heading, tilt."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sp = result["_structures"]["split"]
+    data = sp.heldout
+    before = replay_columns(data, result["_structures"]["before"])
+    after = replay_columns(data, result["_structures"]["after"])
+    n = len(data.flights)
+    fig, ax = plt.subplots(4, n, figsize=(5 * n, 10), squeeze=False, sharex="col")
+    for j, f in enumerate(data.flights):
+        meas = measured_columns(f)
+        for c, lab, col in ((before[j], "before", "tab:red"), (after[j], "after", "tab:green")):
+            ax[0, j].plot(f.t, meas["z"] - c["z"], color=col, label=lab)
+            ax[1, j].plot(f.t, -c["vz"], color=col, label=lab)
+            ax[2, j].plot(f.t, np.degrees(np.unwrap(c["yaw"])), color=col, label=lab)
+            ax[3, j].plot(f.t, np.degrees(tilt_envelope(np.stack([c["roll"], c["pitch"], c["yaw"]], 1))),
+                          color=col, label=lab)
+        ax[1, j].plot(f.t, -meas["vz"], color="k", lw=0.8, label="measured")
+        ax[2, j].plot(f.t, np.degrees(np.unwrap(meas["yaw"])), color="k", lw=0.8, label="measured")
+        ax[3, j].plot(f.t, np.degrees(tilt_envelope(f.euler)), color="k", lw=0.8, label="measured")
+        ax[0, j].set_title(f.name)
+        for a, y in zip(ax[:, j], ("altitude error (m)", "descent rate (m/s)", "heading (deg)", "tilt RMS (deg)"),
+                        strict=True):
+            a.set_ylabel(y)
+            a.grid(alpha=0.3)
+        ax[3, j].set_xlabel("t (s)")
+    ax[1, 0].legend()
+    fig.tight_layout()
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=90)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def rerun_overlay(result: dict, path: Path) -> Path:
+    """Measured, before and after of every drop in one recording (prefixes measured/, before/, after/)."""
+    from chute_env.rerun_log import PALETTE, RrdFile, log_drop
+
+    sp = result["_structures"]["split"]
+    groups = [("fit", sp.fit), ("heldout", sp.heldout)] if not sp.by_time else [("drop", sp.fit)]
+    prefixes = []
+    for g, data in groups:
+        for f in data.flights:
+            prefixes += [f"measured/{f.name}", f"before/{f.name}", f"after/{f.name}"]
+    with RrdFile(path, prefixes=prefixes[:9], app_id="chute_sysid") as rrd:
+        for g, data in groups:
+            b = replay_columns(data, result["_structures"]["before"])
+            a = replay_columns(data, result["_structures"]["after"])
+            for j, f in enumerate(data.flights):
+                for prefix, cols, color in ((f"measured/{f.name}", measured_columns(f), PALETTE[0]),
+                                            (f"before/{f.name}", b[j], PALETTE[1]),
+                                            (f"after/{f.name}", a[j], PALETTE[2])):
+                    log_drop(rrd.rec, cols, z_ground=f.z_ground_msl, system=f.system, prefix=prefix, color=color)
+    return path
+
+
+def write_report(result: dict, out: Path, *, plots: bool = True, rrd: bool = True) -> dict:
+    """Write report.json, report.md, residuals.png and sysid.rrd into ``out``; returns the public report."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rep = public(result)
+    atomic_write(out / "report.json", json.dumps(rep, indent=2) + "\n")
+    atomic_write(out / "report.md", markdown(rep))
+    if plots:
+        plot(rep, result, out / "residuals.png")
+    if rrd:
+        rerun_overlay(result, out / "sysid.rrd")
+    return rep

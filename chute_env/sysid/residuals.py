@@ -1,0 +1,252 @@
+"""Output and equation-error residuals of a replay against the measured drop, the metrics, and the residual tests.
+
+Output residuals (measured - model, on the flight grid). In the cost each channel is divided by its scale: the RMS
+of the baseline residual in that channel on the fitting drops, floored at the measurement scale ``SIGMA`` below
+(the output-error method's estimate of the residual covariance, diagonal), so every channel weighs alike whether
+turbulence or sensor noise dominates it:
+
+=========  =====================================================================  =======
+channel    quantity                                                               scale
+=========  =====================================================================  =======
+``x, y``   horizontal container position after the wind reconstruction below      5 m
+``z``      altitude                                                               5 m
+``vz``     vertical velocity                                                      0.3 m/s
+``vz_hp``  vertical velocity residual less its 20-s moving average (periodic and  0.1 m/s
+           fast vertical effects, free of the slow gust drift)
+``r``      yaw rate (the heading itself, which wraps, is reported, not fitted)    0.01 rad/s
+``tilt``   10-s RMS envelope of the tilt angle (phase-free: gust-excited swings    0.01 rad
+           cannot be replayed, their size can)
+``l1..4``  riser lengths against the telemetry (when logged)                      0.03
+=========  =====================================================================  =======
+
+Horizontal wind reconstruction. A dropsonde misses the gusts and has its own bias, and a round canopy drifts with
+the air, so the horizontal track is dominated by wind error. The replay's horizontal position is corrected by a
+piecewise-linear wind correction dw(z) (nodes every ``WIND_NODE_M`` m of altitude) integrated along the measured
+descent, dp(t) = int_0^t dw(z(s)) ds, fitted by ridge regression (prior sigma ``WIND_PRIOR_MPS``) inside every
+evaluation (variable projection). Horizontal model errors that vary more slowly than the node spacing are
+absorbed by it; they remain visible in the heading, riser and vertical channels.
+
+Equation-error residuals (:func:`equation_errors`) use the smoothed measured states and the spline derivatives:
+the yaw channel N_missing = (I_zz + alpha66) (dr/dt - f_r(x)) and the vertical channel, the air's vertical
+velocity the model needs to explain the measured descent rate, w_missing = v_z - v_z,model-steady.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import signal
+from scipy.ndimage import uniform_filter1d
+from statsmodels.stats.diagnostic import acorr_ljungbox
+
+from chute_env import dynamics as dyn
+from chute_env.actuators import ACTION_PRESSURE
+from chute_env.aerodynamics import yaw_asymmetry_coefficient
+from chute_env.atmosphere import ATMOSPHERE_MODELS, air_density
+from chute_env.sysid.flight import GRID_DT, Flight
+from chute_env.sysid.replay import ReplayOutput
+
+SIGMA = {"x": 5.0, "y": 5.0, "z": 5.0, "vz": 0.3, "vz_hp": 0.1, "r": 0.01, "tilt": 0.01, "riser": 0.03}
+WIND_NODE_M = 150.0
+WIND_PRIOR_MPS = 1.5
+TILT_WINDOW_S = 10.0
+HIGHPASS_S = 20.0
+
+
+def highpass(e: np.ndarray, window_s: float = HIGHPASS_S) -> np.ndarray:
+    """e minus its centred moving average over ``window_s`` (NaN tail filled with the last value first)."""
+    ok = np.isfinite(e)
+    if not ok.any():
+        return e
+    filled = np.where(ok, e, e[ok][-1])
+    return filled - uniform_filter1d(filled, max(1, int(round(window_s / GRID_DT))), mode="nearest")
+
+
+def tilt_envelope(euler: np.ndarray) -> np.ndarray:
+    """10-s RMS of the tilt angle of z_b from the vertical (rad)."""
+    tilt = np.arccos(np.clip(np.cos(euler[:, 0]) * np.cos(euler[:, 1]), -1.0, 1.0))
+    k = max(1, int(round(TILT_WINDOW_S / GRID_DT)))
+    return np.sqrt(uniform_filter1d(tilt**2, k, mode="nearest"))
+
+
+def wind_basis(flight: Flight) -> np.ndarray:
+    """A (n, m): the horizontal displacement at each grid time per unit wind correction at each altitude node."""
+    z = flight.pos_u[:, 2]
+    nodes = np.arange(z.min() - 1.0, z.max() + WIND_NODE_M, WIND_NODE_M)
+    hat = np.clip(1.0 - np.abs(z[:, None] - nodes[None, :]) / WIND_NODE_M, 0.0, None)
+    a = np.zeros_like(hat)
+    a[1:] = np.cumsum(0.5 * (hat[1:] + hat[:-1]) * np.diff(flight.t)[:, None], axis=0)
+    return a
+
+
+def wind_correction(a: np.ndarray, e_h: np.ndarray) -> np.ndarray:
+    """Ridge estimate of the wind-correction node values (m, 2) from horizontal residuals e_h (n, 2)."""
+    lhs = a.T @ a / SIGMA["x"] ** 2 + np.eye(a.shape[1]) / WIND_PRIOR_MPS**2
+    return np.linalg.solve(lhs, a.T @ e_h / SIGMA["x"] ** 2)
+
+
+def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, np.ndarray]:
+    """Raw residual channels (measured - model) on the grid; NaN where a channel has no data or the replay has
+    landed (positions stay: a replay that lands early keeps its touchdown point)."""
+    n = len(flight.t)
+    e_h = flight.pos_u[:, :2] - out.pos_u[:, :2]
+    c = wind_correction(basis, e_h)
+    e_h = e_h - basis @ c
+    live = np.arange(n) < out.n_flying
+    res = {"x": e_h[:, 0], "y": e_h[:, 1], "z": flight.pos_u[:, 2] - out.pos_u[:, 2]}
+    res["vz"] = np.where(live, flight.vel_u[:, 2] - out.vel_u[:, 2], np.nan)
+    res["vz_hp"] = np.where(live, highpass(res["vz"]), np.nan)
+    res["_yaw"] = np.where(live, np.angle(np.exp(1j * (flight.euler[:, 2] - out.euler[:, 2]))), np.nan)
+    if np.isfinite(flight.rates_b[:, 2]).all():
+        res["r"] = np.where(live, flight.rates_b[:, 2] - out.rates_b[:, 2], np.nan)
+    res["tilt"] = np.where(live, tilt_envelope(flight.euler) - tilt_envelope(out.euler), np.nan)
+    if flight.lbar is not None:
+        for k in range(4):
+            res[f"l{k + 1}"] = np.where(live, flight.lbar[:, k] - out.lbar[:, k], np.nan)
+    if not out.valid:
+        res = {k: np.full(n, 1e3 * scale_of(k)) for k in res}
+    res["_wind_correction"] = c
+    return res
+
+
+def scale_of(channel: str, scales: dict | None = None) -> float:
+    if scales and channel in scales:
+        return scales[channel]
+    return SIGMA.get(channel, SIGMA["riser"])
+
+
+def normalized_parts(res: dict[str, np.ndarray], scales: dict | None = None) -> list[np.ndarray]:
+    """The cost's residual blocks: every channel over its scale, masked samples as 0 (fixed length)."""
+    return [np.nan_to_num(v / scale_of(k, scales), nan=0.0) for k, v in res.items() if not k.startswith("_")]
+
+
+def channel_costs(rows: list[dict], scales: dict | None = None) -> dict[str, float]:
+    """Sum of squared scaled residuals per channel over drops."""
+    out: dict[str, float] = {}
+    for r in rows:
+        for k, v in r.items():
+            if not k.startswith("_"):
+                out[k] = out.get(k, 0.0) + float(np.nansum((v / scale_of(k, scales)) ** 2))
+    return out
+
+
+def residual_scales(rows: list[dict]) -> dict[str, float]:
+    """Per-channel RMS of residuals pooled over drops, floored at the measurement scales ``SIGMA``: the weights of
+    the output-error cost re-estimated from the residuals (the relaxation step of the output-error method)."""
+    out = {}
+    for ch in [k for k in rows[0] if not k.startswith("_")]:
+        v = np.concatenate([r[ch] for r in rows if ch in r])
+        rms = float(np.sqrt(np.nanmean(v**2))) if np.isfinite(v).any() else 0.0
+        out[ch] = max(rms, scale_of(ch))
+    return out
+
+
+def metrics(flight: Flight, out: ReplayOutput, res: dict[str, np.ndarray]) -> dict[str, float]:
+    """position RMS (3-D, m), descent-rate RMS (m/s), heading RMS (deg), touchdown miss (m, horizontal)."""
+    pos = np.sqrt(np.mean(res["x"] ** 2 + res["y"] ** 2 + res["z"] ** 2))
+    return {"position_rms_m": float(pos), "descent_rate_rms_mps": float(np.sqrt(np.nanmean(res["vz"] ** 2))),
+            "heading_rms_deg": float(np.degrees(np.sqrt(np.nanmean(res["_yaw"] ** 2)))),
+            "touchdown_miss_m": float(math.hypot(res["x"][-1], res["y"][-1]))}
+
+
+def mean_metrics(items: list[dict]) -> dict[str, float]:
+    """RMS over drops of each metric (touchdown miss: mean)."""
+    if not items:
+        return {}
+    out = {}
+    for k in items[0]:
+        v = np.array([m[k] for m in items])
+        out[k] = float(np.mean(v) if k == "touchdown_miss_m" else np.sqrt(np.mean(v**2)))
+    return out
+
+
+# -- tests of the residual ---------------------------------------------------------------------------------------
+def whiteness(e: np.ndarray, lags: int = 20) -> dict:
+    """Ljung-Box test and the share of autocorrelations outside the +-1.96/sqrt(n) band (first ``lags``)."""
+    e = e[np.isfinite(e)]
+    if len(e) < 3 * lags:
+        return {"ljung_box_p": None, "acf_outside_band": None}
+    e = e - e.mean()
+    acf = np.correlate(e, e, "full")[len(e) - 1:len(e) + lags] / np.dot(e, e)
+    lb = acorr_ljungbox(e, lags=[lags])
+    return {"ljung_box_p": float(lb["lb_pvalue"].iloc[0]),
+            "acf_outside_band": float(np.mean(np.abs(acf[1:]) > 1.96 / math.sqrt(len(e))))}
+
+
+def spectral_peak(e: np.ndarray, fmin: float = 0.04) -> dict:
+    """Welch spectrum of a residual: the frequency (Hz) of its most prominent peak above ``fmin`` and the
+    prominence, the peak's power over the geometric mean of the median powers 2-6 bins to its left and to its
+    right (the local trend of a power-law spectrum). A red residual (turbulence, slow drifts) has prominences of a
+    few; a periodic one, tens or more."""
+    e = e[np.isfinite(e)]
+    if len(e) < 64:
+        return {"peak_hz": None, "prominence": None}
+    f, p = signal.welch(e - e.mean(), fs=1.0 / GRID_DT, nperseg=min(128, len(e)))
+    best_k, best = None, 0.0
+    for k in np.flatnonzero(f >= fmin):
+        if k < 6 or k + 6 >= len(f):
+            continue
+        trend = math.sqrt(np.median(p[k - 6:k - 1]) * np.median(p[k + 2:k + 7]))
+        prom = p[k] / max(trend, 1e-30)
+        if prom > best:
+            best_k, best = k, prom
+    if best_k is None:
+        return {"peak_hz": None, "prominence": None}
+    return {"peak_hz": float(f[best_k]), "prominence": float(best)}
+
+
+def command_xcorr(flight: Flight, e: np.ndarray, max_lag_s: float = 20.0) -> dict:
+    """Largest normalized cross-correlation of a residual with each riser's commanded venting at lags 0..max_lag
+    (residual after the command), and each riser's 99 % band under independence. Both series are coloured (held
+    commands, slow residuals), so the band uses Bartlett's variance sum_k rho_e(k) rho_u(k) / n, not 1/n."""
+    ok = np.isfinite(e)
+    e = np.where(ok, e - np.nanmean(e), 0.0)
+    cmd = 1.0 - ACTION_PRESSURE[flight.action_at(flight.t + 0.25)]  # (n, 4): 1 where riser k is commanded vented
+    n = len(e)
+    lags = range(0, int(max_lag_s / GRID_DT) + 1)
+    kmax = min(n - 1, int(60.0 / GRID_DT))
+    rho_e = _acf(e, kmax)
+    best, band = {}, {}
+    for k in range(4):
+        u = cmd[:, k] - cmd[:, k].mean()
+        su = np.sqrt(np.sum(u**2))
+        name = f"riser{k + 1}"
+        if su == 0 or not ok.any():
+            best[name], band[name] = 0.0, 1.0
+            continue
+        vals = [np.sum(e[lag:] * u[:n - lag]) / (np.sqrt(np.sum(e[lag:] ** 2)) * su + 1e-30) for lag in lags]
+        best[name] = float(max(vals, key=abs))
+        var = (1.0 + 2.0 * np.sum(rho_e[1:] * _acf(u, kmax)[1:])) / ok.sum()
+        band[name] = float(2.58 * math.sqrt(max(var, 1.0 / ok.sum())))
+    return {"max_by_riser": best, "band99_by_riser": band}
+
+
+def _acf(x: np.ndarray, kmax: int) -> np.ndarray:
+    x = x - x.mean()
+    d = float(np.dot(x, x))
+    if d == 0.0:
+        return np.zeros(kmax + 1)
+    return np.array([np.dot(x[k:], x[:len(x) - k]) / d for k in range(kmax + 1)])
+
+
+def equation_errors(flight: Flight, sp: np.ndarray) -> dict[str, np.ndarray]:
+    """Equation-error residuals from the smoothed measured states for the model parameter vector ``sp`` (see the
+    module docstring)."""
+
+    rho = np.array([air_density(z, flight.temperature_offset_k, ATMOSPHERE_MODELS[flight.atmosphere])
+                    for z in flight.pos_u[:, 2]])
+    cd0 = sp[dyn.P_KCD0] * sp[dyn.P_CD0]
+    v_steady = np.sqrt(2.0 * sp[dyn.P_M] * sp[dyn.P_G] / (rho * cd0 * sp[dyn.P_S0]))
+    out = {"w_missing": flight.vel_u[:, 2] + v_steady}
+    if np.all(np.isfinite(flight.rates_b[:, 2])):
+        izt = sp[dyn.P_IZZ] + rho * sp[dyn.P_A66]
+        # Eq. 23 with the measured riser state; dynamic pressure from the descent rate (still-air assumption).
+        lb = flight.lbar if flight.lbar is not None else np.zeros((len(flight.t), 4))
+        q = 0.5 * rho * (flight.vel_u[:, 2] ** 2)
+        cn = np.array([yaw_asymmetry_coefficient(lb[k], sp[dyn.P_YAWPEAK]) for k in range(len(lb))])
+        n_model = 2 * q * sp[dyn.P_S0] * sp[dyn.P_R0] * (cn + sp[dyn.P_CN0]) - izt * flight.rates_b[:, 2] / sp[
+            dyn.P_YAWTAU]
+        out["yaw_moment_missing_nm"] = izt * flight.yaw_rate_dot - n_model
+        out["cn_missing"] = out["yaw_moment_missing_nm"] / (2 * q * sp[dyn.P_S0] * sp[dyn.P_R0])
+    return out
