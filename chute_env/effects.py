@@ -6,7 +6,8 @@ changes a drop through two hooks: :meth:`Effect.modify_setup` (the drop's enviro
 :mod:`chute_env.dynamics`). ``synth-drop --effect NAME:param=value,...`` uses the same names.
 
 Add your own without editing the package: subclass :class:`Effect`, decorate it with :func:`register_effect` in
-your module, and pass the module's import path (``--effect-module mypkg.myeffects``; :func:`load_effect_module`).
+your module, and pass the module's import path or file (``--effect-module mypkg.myeffects`` or
+``--effect-module examples/user_effects.py``; :func:`load_effect_module`).
 An effect may only combine the knobs and setup fields below; new physics in the compiled kernel needs a knob.
 """
 
@@ -14,8 +15,11 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import importlib.util
 import math
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -75,9 +79,19 @@ def register_effect(cls: type[Effect]) -> type[Effect]:
 
 
 def load_effect_module(path: str) -> None:
-    """Import a user module whose effects register themselves; the error names the module."""
+    """Import a user module whose effects register themselves: an import path (``mypkg.effects``) or a ``.py``
+    file; the error names the module."""
     try:
-        importlib.import_module(path)
+        if path.endswith(".py"):
+            file = Path(path)
+            if not file.is_file():
+                raise ImportError(f"no such file {file}")
+            spec = importlib.util.spec_from_file_location(f"chute_user_effects_{file.stem}", file)
+            module = importlib.util.module_from_spec(spec)
+            sys.modules[spec.name] = module
+            spec.loader.exec_module(module)
+        else:
+            importlib.import_module(path)
     except ImportError as exc:
         raise ValueError(f"effect module {path!r} cannot be imported: {exc}") from None
 

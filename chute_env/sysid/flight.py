@@ -5,12 +5,12 @@
 1. checks what the format reader cannot: the columns identification needs, GPS rows complete, GPS gaps, at least
    30 s of flight, GPS velocity consistent with the GPS position track (outliers and biases named by file, line and
    column), a dropsonde profile covering the flight;
-2. estimates the constant time offset of the IMU against the GPS from the pendulum swing, which both see: the
-   container's swing velocity R_ub [q, -p, 0] dz (rotation about a point above it) against the high-passed GPS
-   velocity, cross-correlated over lags of +-2 s; the offset is removed before smoothing;
-3. smooths every channel with a penalized cubic spline whose smoothing weight is chosen by generalized cross
+2. smooths every channel with a penalized cubic spline whose smoothing weight is chosen by generalized cross
    validation (:func:`scipy.interpolate.make_smoothing_spline`); derivatives come from the spline, never from
    differencing noisy samples.
+
+The IMU clock offset against GPS/telemetry time is estimated later, against a replay
+(:func:`chute_env.sysid.replay.estimate_imu_offset`), and applied with :meth:`Flight.shift_imu`.
 
 Errors (:class:`FlightDataError`) reject the log and name the file, line and column; everything the loader
 noticed but could work with is kept in ``Flight.notes``. No row is dropped silently.
@@ -26,8 +26,7 @@ import numpy as np
 from scipy.interpolate import make_smoothing_spline
 
 from chute_env.droplog import DropLog, DropLogError, read_drop_log
-from chute_env.frames import euler_to_quat, r_ub_batch
-from chute_env.mass_properties import compute_mass_properties
+from chute_env.frames import euler_to_quat
 from chute_env.params import ConfigError, SystemParams, validate_model
 
 GRID_DT = 0.5  # s, the identification grid
@@ -35,7 +34,6 @@ MIN_DURATION_S = 30.0
 GAP_WARN_S, GAP_ERROR_S = 3.0, 30.0
 VEL_BIAS_ERROR_MPS = 1.0  # mean |GPS velocity - d/dt GPS position| beyond this: the log is inconsistent
 VEL_OUTLIER_MPS = 6.0  # one sample this far from the position track's derivative
-MAX_OFFSET_S = 2.0
 
 
 class FlightDataError(DropLogError):
@@ -68,6 +66,20 @@ class Flight:
     imu_offset_s: float
     imu_offset_corr: float
     notes: list[str] = field(default_factory=list)
+    _imu_splines: tuple = ()
+
+    def shift_imu(self, offset_s: float, corr: float = 0.0) -> Flight:
+        """Resample the IMU channels for an IMU clock ``offset_s`` ahead of GPS time (stamp = true + offset)."""
+        eul_spl, rate_spl = self._imu_splines
+        tt = self.t + offset_s
+        self.euler = np.stack([s(tt) for s in eul_spl], axis=1)
+        if rate_spl is None:
+            self.rates_b, self.yaw_rate_dot = np.full((len(tt), 3), np.nan), np.full(len(tt), np.nan)
+        else:
+            self.rates_b = np.stack([s(tt) for s in rate_spl], axis=1)
+            self.yaw_rate_dot = rate_spl[2].derivative()(tt)
+        self.imu_offset_s, self.imu_offset_corr = offset_s, corr
+        return self
 
     @property
     def controlled(self) -> bool:
@@ -105,36 +117,6 @@ def _spline(t, y):
         if err < best:
             best, lam_best = err, lam
     return make_smoothing_spline(t, y, lam=lam_best / 0.8)  # fitted on 4/5 of the samples
-
-
-def estimate_imu_offset(t_gps, vel_u, t_imu, euler, rates, dz_swing: float) -> tuple[float, float]:
-    """(offset (s), peak correlation) of IMU stamps against GPS time: IMU stamp = true time + offset."""
-    fine = np.arange(max(t_gps[0], t_imu[0]) + MAX_OFFSET_S, min(t_gps[-1], t_imu[-1]) - MAX_OFFSET_S, 0.05)
-    if len(fine) < 200:
-        return 0.0, 0.0
-
-    def highpass(tt, y):
-        k = max(1, int(round(20.0 / 0.05)))
-        return y - np.convolve(np.pad(y, (k // 2, k - 1 - k // 2), mode="edge"), np.ones(k) / k, mode="valid")
-
-    v = np.stack([highpass(fine, np.interp(fine, t_gps, vel_u[:, j])) for j in range(2)], axis=1)
-    q = np.array([euler_to_quat(*e) for e in euler])
-    r = r_ub_batch(q)
-    swing_b = np.stack([rates[:, 1], -rates[:, 0], np.zeros(len(rates))], axis=1) * dz_swing
-    swing_u = np.einsum("nij,nj->ni", r, swing_b)[:, :2]
-    lags = np.arange(-MAX_OFFSET_S, MAX_OFFSET_S + 1e-9, 0.01)
-    corr = np.empty(len(lags))
-    for k, d in enumerate(lags):
-        s = np.stack([highpass(fine, np.interp(fine + d, t_imu, swing_u[:, j])) for j in range(2)], axis=1)
-        corr[k] = np.sum(v * s) / math.sqrt(np.sum(v * v) * np.sum(s * s) + 1e-30)
-    k = int(np.argmax(corr))
-    d = lags[k]
-    if 0 < k < len(lags) - 1:  # parabola through the peak
-        c0, c1, c2 = corr[k - 1], corr[k], corr[k + 1]
-        den = c0 - 2 * c1 + c2
-        if den < 0:
-            d += 0.5 * (c0 - c2) / den * 0.01
-    return float(d), float(corr[k])
 
 
 def load_flight(folder: Path, *, name: str | None = None) -> Flight:
@@ -219,25 +201,10 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
     has_rates = all(c in tr for c in ("p", "q", "r")) and np.all(np.isfinite(np.stack(
         [tr[c][imu] for c in ("p", "q", "r")])))
     rates = np.stack([tr[c][imu] for c in ("p", "q", "r")], axis=1) if has_rates else None
-    offset, corr = 0.0, 0.0
-    if has_rates:
-        mp = compute_mass_properties(system)
-        dz = mp.components[3].z_m - mp.z_g_m  # container below the c.g.
-        offset, corr = estimate_imu_offset(tg, np.stack([s(tg) for s in vel_spl], axis=1), ti, eul, rates, dz)
-        if corr < 0.3:
-            notes.append(f"IMU time offset not estimated (swing correlation {corr:.2f} < 0.3); none applied")
-            offset = 0.0
-        else:
-            notes.append(f"IMU clock ahead of GPS by {offset:+.3f} s (swing correlation {corr:.2f}); removed")
-    ti = ti - offset
     eul_spl = [_spline(ti, eul[:, j]) for j in range(3)]
-    if has_rates:
-        rate_spl = [_spline(ti, rates[:, j]) for j in range(3)]
-        rates_g = np.stack([s(grid) for s in rate_spl], axis=1)
-        rdot = rate_spl[2].derivative()(grid)
-    else:
-        notes.append(f"{tpath}: no body rates; the yaw equation error is not available")
-        rates_g, rdot = np.full((len(grid), 3), np.nan), np.full(len(grid), np.nan)
+    rate_spl = [_spline(ti, rates[:, j]) for j in range(3)] if has_rates else None
+    if not has_rates:
+        notes.append(f"{tpath}: no body rates; the yaw equation error and the IMU clock offset are not available")
 
     lbar = None
     if all(c in tr for c in ("l1", "l2", "l3", "l4")):
@@ -251,12 +218,12 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
     return Flight(
         name=name, path=path, t=grid,
         pos_u=np.stack([s(grid) for s in pos_spl], axis=1), vel_u=np.stack([s(grid) for s in vel_spl], axis=1),
-        euler=np.stack([s(grid) for s in eul_spl], axis=1), rates_b=rates_g, yaw_rate_dot=rdot,
+        euler=np.empty((len(grid), 3)), rates_b=np.empty((len(grid), 3)), yaw_rate_dot=np.empty(len(grid)),
         acc_u=np.stack([s.derivative()(grid) for s in vel_spl], axis=1), lbar=lbar,
         action_t=t[act], action=tr["action"][act].astype(int),
         sonde_z=np.asarray(log.wind["z"], float), sonde_w=np.stack([log.wind["wx"], log.wind["wy"]], axis=1),
         system=system, z_ground_msl=float(meta["drop_zone_elevation_m"]),
         temperature_offset_k=float(atm.get("temperature_offset_k", 0.0)), atmosphere=str(atm.get("model", "isa")),
-        target_xy=np.asarray(meta.get("target_m", [0.0, 0.0]), float), imu_offset_s=offset, imu_offset_corr=corr,
-        notes=notes,
-    )
+        target_xy=np.asarray(meta.get("target_m", [0.0, 0.0]), float), imu_offset_s=0.0, imu_offset_corr=0.0,
+        notes=notes, _imu_splines=(eul_spl, rate_spl),
+    ).shift_imu(0.0)

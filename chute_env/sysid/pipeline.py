@@ -32,7 +32,7 @@ from chute_env.sysid import fit as fitmod
 from chute_env.sysid.candidates import library_candidates
 from chute_env.sysid.fit import Dataset, Structure, Term
 from chute_env.sysid.flight import Flight, FlightDataError, load_flight
-from chute_env.sysid.replay import AERO, replay
+from chute_env.sysid.replay import AERO, estimate_imu_offset, replay
 from chute_env.sysid.residuals import (
     channel_costs,
     command_xcorr,
@@ -77,6 +77,21 @@ class Split:
     fit_names: list[str]
     heldout_names: list[str]
     by_time: bool
+
+
+def align_imu_clocks(flights: list[Flight], min_corr: float = 0.7) -> None:
+    """Estimate and remove each drop's IMU clock offset against a nominal replay (controlled drops only)."""
+    outs = replay(flights, [(i, ((AERO, AERO.values({k: getattr(f.system.aero, k) for k in AERO.params})),))
+                            for i, f in enumerate(flights)])
+    for f, o in zip(flights, outs, strict=True):
+        d, c = estimate_imu_offset(f, o)
+        if c >= min_corr:
+            f.shift_imu(d, c)
+            f.notes.append(f"IMU clock ahead of GPS by {d:+.3f} s (yaw-response correlation {c:.2f}); removed")
+        elif f.controlled:
+            f.notes.append(f"IMU clock offset not estimated (yaw-response correlation {c:.2f} < {min_corr})")
+        else:
+            f.notes.append("IMU clock offset not estimated: no riser activity to align the yaw rate with")
 
 
 def split(flights: list[Flight]) -> Split:
@@ -241,6 +256,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     if not logs:
         raise FlightDataError("no drop logs given")
     flights = [load_flight(p, name=p.name) for p in logs]
+    align_imu_clocks(flights)
     sp = split(flights)
     say(f"{len(flights)} drops: fitting on {sp.fit_names}, held out {sp.heldout_names}"
         + (" (held-out time)" if sp.by_time else ""))

@@ -103,3 +103,36 @@ def replay(flights: list[Flight], jobs: list[tuple[int, tuple]]) -> list[ReplayO
         out.append(ReplayOutput(pos, vel, eul, x[:, 10:13].copy(), l_hist[:m, j].copy(),
                                 min(m, int(n_flying[j])), bool(valid[j])))
     return out
+
+
+MAX_OFFSET_S = 2.0
+
+
+def estimate_imu_offset(flight: Flight, out: ReplayOutput) -> tuple[float, float]:
+    """(offset (s), correlation) of the IMU clock against GPS/telemetry time, IMU stamp = true time + offset.
+
+    The yaw rate answers the riser transitions within a second (Eq. 23: the dynamic-asymmetry moment, damped in
+    T_r) and turbulence hardly drives it, so the replay's yaw rate, computed from the commands on the GPS clock,
+    is a clean reference: the offset is the lag that best aligns the measured yaw rate with it (high-passed,
+    lags within +-2 s, 0.01 s steps, parabolic peak). Only drops with riser activity have such a signal."""
+    eul_spl, rate_spl = flight._imu_splines
+    if rate_spl is None or not flight.controlled:
+        return 0.0, 0.0
+    from chute_env.sysid.residuals import highpass
+
+    n = min(out.n_flying, len(flight.t))
+    core = slice(int(MAX_OFFSET_S / GRID_DT) + 1, n - int(MAX_OFFSET_S / GRID_DT) - 1)
+    ref = highpass(out.rates_b[:n, 2])[core]
+    lags = np.arange(-MAX_OFFSET_S, MAX_OFFSET_S + 1e-9, 0.01)
+    corr = np.empty(len(lags))
+    for k, d in enumerate(lags):
+        m = highpass(rate_spl[2](flight.t[:n] + d))[core]
+        corr[k] = np.dot(m, ref) / math.sqrt(np.dot(m, m) * np.dot(ref, ref) + 1e-30)
+    k = int(np.argmax(corr))
+    d = float(lags[k])
+    if 0 < k < len(lags) - 1:
+        c0, c1, c2 = corr[k - 1], corr[k], corr[k + 1]
+        den = c0 - 2 * c1 + c2
+        if den < 0:
+            d += 0.5 * (c0 - c2) / den * 0.01
+    return d, float(corr[k])

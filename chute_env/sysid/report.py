@@ -161,13 +161,13 @@ def rerun_overlay(result: dict, path: Path) -> Path:
     from chute_env.rerun_log import PALETTE, RrdFile, log_drop
 
     sp = result["_structures"]["split"]
-    groups = [("fit", sp.fit), ("heldout", sp.heldout)] if not sp.by_time else [("drop", sp.fit)]
+    groups = [sp.fit, sp.heldout] if not sp.by_time else [sp.fit]
     prefixes = []
-    for g, data in groups:
+    for data in groups:
         for f in data.flights:
             prefixes += [f"measured/{f.name}", f"before/{f.name}", f"after/{f.name}"]
     with RrdFile(path, prefixes=prefixes[:9], app_id="chute_sysid") as rrd:
-        for g, data in groups:
+        for data in groups:
             b = replay_columns(data, result["_structures"]["before"])
             a = replay_columns(data, result["_structures"]["after"])
             for j, f in enumerate(data.flights):

@@ -1,0 +1,124 @@
+"""The identification study: synthetic campaigns with undeclared effects, run through ``chute sysid``.
+
+For every case and seed a campaign of six drops (two uncontrolled, four with the open-loop excitation input) is
+flown in ``configs/scenarios/sysid.yaml`` (sheared wind, Dryden turbulence at 0.3 of the MIL-spec intensity,
+sensor noise and bias, an IMU clock offset, a dropsonde that differs from the truth) with the effect's parameters
+drawn at random from the ranges below; the pipeline is not told the effect. Recorded per run: the effects claimed,
+whether the injected one is among them, each injected parameter against its reported 95 % interval, the held-out
+metrics before and after, and whether a residual was reported unexplained.
+
+Run: ``python -m chute_env.eval.sysid_study --seeds 4 --out sysid-study`` (about 40 s per campaign here).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from chute_env.effects import EFFECTS, load_effect_module
+from chute_env.fileio import atomic_write
+from chute_env.scenario import load_scenario
+from chute_env.synth import write_campaign
+from chute_env.sysid.pipeline import run_sysid
+from chute_env.sysid.report import public
+
+
+def _sign(rng) -> float:
+    return 1.0 if rng.random() < 0.5 else -1.0
+
+
+# Parameter draws per library effect: strong enough to matter for a landing, inside the library bounds.
+DRAWS = {
+    "breathing": lambda r: {"amplitude": r.uniform(0.05, 0.15), "frequency_hz": r.uniform(0.08, 0.3),
+                            "phase_rad": r.uniform(-math.pi, math.pi)},
+    "vertical_air": lambda r: {"w_peak_mps": _sign(r) * r.uniform(2.5, 4.5), "radius_m": r.uniform(600, 1500),
+                               "x_m": r.uniform(-300, 300), "y_m": r.uniform(-300, 300)},
+    "pma_asymmetry": lambda r: {"riser": float(r.integers(1, 5)), "tau_factor": r.uniform(1.6, 3.0),
+                                "drive_factor": r.uniform(0.4, 0.8)},
+    "rigging_yaw_bias": lambda r: {"cn0": _sign(r) * r.uniform(1e-4, 5e-4)},
+    "temperature_offset": lambda r: {"delta_t_k": _sign(r) * r.uniform(15, 30)},
+    "control_drag": lambda r: {"d1": r.uniform(-0.15, -0.05), "d2": r.uniform(-0.3, -0.1)},
+    "pendulum_instability": lambda r: {"cn_alpha_per_rad": r.uniform(1.5, 3.0), "trim_deg": r.uniform(10, 20)},
+}
+USER_MODULE = Path(__file__).resolve().parents[1] / "examples" / "user_effects.py"  # run from a checkout
+
+
+def run_case(case: str, seed: int, work: Path, scenario) -> dict:
+    """One campaign: ``case`` is 'none', a library effect, 'A+B' (two at once) or 'user:NAME'."""
+    rng = np.random.default_rng(seed)
+    names = [] if case == "none" else case.removeprefix("user:").split("+")
+    effects = []
+    for name in names:
+        eff = EFFECTS[name]
+        draw = DRAWS.get(name)
+        effects.append((eff, eff.values(draw(rng) if draw else {})))
+    folder = work / f"{case.replace(':', '_')}_{seed}"
+    write_campaign(folder, scenario, [seed * 10 + k for k in range(6)], effects=tuple(effects))
+    t0 = time.perf_counter()
+    rep = public(run_sysid([folder]))
+    wall = time.perf_counter() - t0
+    claimed = {e["name"]: e for e in rep["effects"]}
+    params = []
+    for eff, vals in effects:
+        found = claimed.get(eff.name)
+        for k, v in vals.items():
+            if found and found["params"][k]["fitted"]:
+                lo, hi = found["params"][k]["ci95"]
+                params.append({"effect": eff.name, "param": k, "true": v, "value": found["params"][k]["value"],
+                               "ci95": [lo, hi], "inside": bool(lo <= v <= hi)})
+    m = rep["metrics"]
+    return {"case": case, "seed": seed, "injected": {e.name: v for e, v in effects}, "claimed": sorted(claimed),
+            "named": all(e.name in claimed for e, _ in effects) if effects else not claimed,
+            "unexplained": rep["unexplained"], "remaining": rep["remaining"], "params": params,
+            "heldout_before": m["before"]["heldout"], "heldout_after": m["after"]["heldout"], "wall_s": wall}
+
+
+def summarize(rows: list[dict]) -> str:
+    lines = ["| case | runs | named | held-out position RMS before -> after (m, median) | ratio <= 0.5 | "
+             "params inside ci95 | unexplained |", "|---|---|---|---|---|---|---|"]
+    for case in dict.fromkeys(r["case"] for r in rows):
+        rs = [r for r in rows if r["case"] == case]
+        b = np.median([r["heldout_before"]["position_rms_m"] for r in rs])
+        a = np.median([r["heldout_after"]["position_rms_m"] for r in rs])
+        halved = sum(r["heldout_after"]["position_rms_m"] <= 0.5 * r["heldout_before"]["position_rms_m"] for r in rs)
+        ps = [p for r in rs for p in r["params"]]
+        lines.append(f"| {case} | {len(rs)} | {sum(r['named'] for r in rs)} | {b:.1f} -> {a:.1f} | {halved} | "
+                     f"{sum(p['inside'] for p in ps)}/{len(ps)} | {sum(r['unexplained'] for r in rs)} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--first-seed", type=int, default=1000)
+    ap.add_argument("--cases", default=",".join(["none", *DRAWS, "rigging_yaw_bias+breathing",
+                                                 "user:sluggish_yaw"]))
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    if USER_MODULE.is_file():
+        load_effect_module(str(USER_MODULE))
+    scenario = load_scenario("sysid")
+    rows = []
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        for case in args.cases.split(","):
+            for k in range(args.seeds):
+                row = run_case(case, args.first_seed + k, Path(tmp), scenario)
+                rows.append(row)
+                print(json.dumps({k2: row[k2] for k2 in ("case", "seed", "claimed", "named", "unexplained")}),
+                      flush=True)
+                atomic_write(out / "study.json", json.dumps(rows, indent=2) + "\n")
+    atomic_write(out / "study.md", summarize(rows))
+    print(summarize(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
