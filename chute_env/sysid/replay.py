@@ -112,17 +112,28 @@ def estimate_imu_offset(flight: Flight, out: ReplayOutput) -> tuple[float, float
     """(offset (s), correlation) of the IMU clock against GPS/telemetry time, IMU stamp = true time + offset.
 
     The yaw rate answers the riser transitions within a second (Eq. 23: the dynamic-asymmetry moment, damped in
-    T_r) and turbulence hardly drives it, so the replay's yaw rate, computed from the commands on the GPS clock,
-    is a clean reference: the offset is the lag that best aligns the measured yaw rate with it (high-passed,
-    lags within +-2 s, 0.01 s steps, parabolic peak). Only drops with riser activity have such a signal."""
+    T_r) and turbulence hardly drives it, so a yaw rate computed on the GPS clock is a clean reference: from the
+    riser telemetry through Eq. 23 (dr/dt = c C_n(l) - r / T_r; the scale c does not matter) when the log has it,
+    else the replay's. The offset is the lag that best aligns the measured yaw rate with the reference
+    (high-passed, lags within +-2 s, 0.01 s steps, parabolic peak). Only drops with riser activity have one."""
     eul_spl, rate_spl = flight._imu_splines
     if rate_spl is None or not flight.controlled:
         return 0.0, 0.0
+    from chute_env.aerodynamics import yaw_asymmetry_coefficient
     from chute_env.sysid.residuals import highpass
 
     n = min(out.n_flying, len(flight.t))
     core = slice(int(MAX_OFFSET_S / GRID_DT) + 1, n - int(MAX_OFFSET_S / GRID_DT) - 1)
-    ref = highpass(out.rates_b[:n, 2])[core]
+    if flight.lbar is not None:
+        c = flight.system.control
+        cn = np.array([yaw_asymmetry_coefficient(lb, c.yaw_moment_peak) for lb in flight.lbar[:n]])
+        decay = math.exp(-GRID_DT / c.yaw_damping_time_s)
+        r_ref = np.zeros(n)
+        for k in range(1, n):
+            r_ref[k] = decay * r_ref[k - 1] + 0.5 * GRID_DT * (cn[k] + cn[k - 1])
+        ref = highpass(r_ref)[core]
+    else:
+        ref = highpass(out.rates_b[:n, 2])[core]
     lags = np.arange(-MAX_OFFSET_S, MAX_OFFSET_S + 1e-9, 0.01)
     corr = np.empty(len(lags))
     for k, d in enumerate(lags):

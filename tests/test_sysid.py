@@ -1,0 +1,177 @@
+"""chute sysid: the loader's checks, the replay, the IMU clock, and the whole loop on small campaigns."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from chute_env.agents import make_controller
+from chute_env.cli import main
+from chute_env.droplog import read_drop_log, write_drop_log
+from chute_env.effects import EFFECTS, parse_effect
+from chute_env.scenario import load_scenario
+from chute_env.synth import SensorConfig, write_campaign, write_synthetic_drop
+from chute_env.sysid.flight import FlightDataError, load_flight
+from chute_env.sysid.pipeline import run_sysid
+from chute_env.sysid.replay import AERO, estimate_imu_offset, replay
+from chute_env.sysid.report import write_report
+
+SCENARIO = load_scenario("sysid")
+
+
+@pytest.fixture(scope="module")
+def one_drop(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sysid") / "drop"
+    write_synthetic_drop(out, SCENARIO, make_controller("excite"), "excite", 21)
+    return out
+
+
+def _corrupt(src, dst, fn):
+    shutil.copytree(src, dst)
+    log = read_drop_log(dst)
+    tr = {k: v.copy() for k, v in log.trajectory.items()}
+    fn(tr)
+    write_drop_log(dst, tr, log.wind, {k: v for k, v in log.meta.items() if k != "format_version"})
+    return dst
+
+
+def _gps_rows(tr):
+    return np.flatnonzero(np.isfinite(tr["x"]))
+
+
+def test_loader_rejects_velocity_with_the_wrong_sign(one_drop, tmp_path):
+    bad = _corrupt(one_drop, tmp_path / "d", lambda tr: tr.__setitem__("vx", -tr["vx"]))
+    with pytest.raises(FlightDataError, match=r"trajectory\.csv: column 'vx'.*on average"):
+        load_flight(bad)
+
+
+def test_loader_names_line_and_column_of_a_velocity_outlier(one_drop, tmp_path):
+    def spike(tr):
+        i = _gps_rows(tr)[200]
+        tr["vy"][i] += 25.0
+        spike.line = i + 2
+
+    bad = _corrupt(one_drop, tmp_path / "d", spike)
+    with pytest.raises(FlightDataError, match=rf"line {spike.line}, column 'vy'"):
+        load_flight(bad)
+
+
+def test_loader_rejects_incomplete_fixes_and_long_gaps(one_drop, tmp_path):
+    def half_fix(tr):
+        i = _gps_rows(tr)[50]
+        tr["y"][i] = np.nan
+        half_fix.line = i + 2
+
+    bad = _corrupt(one_drop, tmp_path / "a", half_fix)
+    with pytest.raises(FlightDataError, match=rf"line {half_fix.line}, column 'y': GPS fix incomplete"):
+        load_flight(bad)
+
+    def gap(tr):
+        cut = (tr["t"] > 60.0) & (tr["t"] < 100.0)
+        for c in ("x", "y", "z", "vx", "vy", "vz"):
+            tr[c][cut] = np.nan
+
+    with pytest.raises(FlightDataError, match=r"GPS gap of 40\.\d s"):
+        load_flight(_corrupt(one_drop, tmp_path / "b", gap))
+
+    def short_gap(tr):  # bridged, and said so
+        cut = (tr["t"] > 60.0) & (tr["t"] < 65.0)
+        for c in ("x", "y", "z", "vx", "vy", "vz"):
+            tr[c][cut] = np.nan
+
+    f = load_flight(_corrupt(one_drop, tmp_path / "c", short_gap))
+    assert any("GPS gap of 5." in n and "bridged" in n for n in f.notes)
+
+
+def test_loader_requires_the_identification_columns(one_drop, tmp_path):
+    dst = tmp_path / "d"
+    shutil.copytree(one_drop, dst)
+    text = (dst / "trajectory.csv").read_text().splitlines()
+    header = text[0].split(",")
+    j = header.index("action")
+    rows = [",".join(c for k, c in enumerate(line.split(",")) if k != j) for line in text]
+    (dst / "trajectory.csv").write_text("\n".join(rows) + "\n")
+    with pytest.raises(FlightDataError, match=r"line 1: column 'action' is required"):
+        load_flight(dst)
+
+
+def test_replay_of_a_clean_drop_reproduces_it(tmp_path):
+    """No turbulence, perfect sensors and sonde: the replay from the logged state with the true parameters must
+    follow the drop (initial state, payload offset, command timing and riser model all consistent)."""
+    sc = load_scenario("sysid", {"turbulence": {"severity": "none"}})
+    perfect = SensorConfig(gps_horizontal_std_m=0, gps_vertical_std_m=0, gps_velocity_std_mps=0, attitude_std_rad=0,
+                           attitude_bias_std_rad=0, rate_std_radps=0, rate_bias_std_radps=0, imu_time_offset_s=0,
+                           riser_length_std=0, sonde_std_mps=0, sonde_bias_std_mps=0, sonde_spacing_m=20)
+    write_synthetic_drop(tmp_path / "d", sc, make_controller("excite"), "excite", 5, sensors=perfect)
+    f = load_flight(tmp_path / "d")
+    o = replay([f], [(0, ((AERO, AERO.values({})),))])[0]
+    n = o.n_flying
+    assert n >= len(f.t) - 6  # lands within 3 s of the measured touchdown
+    assert np.sqrt(np.mean((o.pos_u[:n] - f.pos_u[:n]) ** 2)) < 3.0
+    assert np.degrees(np.sqrt(np.mean((o.euler[:n, 2] - f.euler[:n, 2]) ** 2))) < 1.0
+    assert np.sqrt(np.mean((o.lbar[:n] - f.lbar[:n]) ** 2)) < 0.02
+
+
+@pytest.mark.parametrize("offset", [0.12, -0.4])
+def test_imu_clock_offset_is_recovered(tmp_path, offset):
+    write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 8,
+                         sensors=SensorConfig(imu_time_offset_s=offset))
+    f = load_flight(tmp_path / "d")
+    o = replay([f], [(0, ((AERO, AERO.values({})),))])[0]
+    d, corr = estimate_imu_offset(f, o)
+    assert corr > 0.7
+    assert d == pytest.approx(offset, abs=0.08)
+
+
+def test_list_effects_json_matches_the_library_and_takes_user_modules(capsys):
+    assert main(["sysid", "--list-effects", "--json", "--effect-module", "examples/user_effects.py"]) == 0
+    lib = json.loads(capsys.readouterr().out)
+    names = [e["name"] for e in lib]
+    assert set(names) >= {"breathing", "vertical_air", "pma_asymmetry", "rigging_yaw_bias", "temperature_offset",
+                          "control_drag", "pendulum_instability", "sluggish_yaw"}
+    assert main(["effects", "--json"]) == 0
+    assert [e["name"] for e in json.loads(capsys.readouterr().out)] == names
+    for e in lib:
+        for p in e["params"].values():
+            assert p["bounds"][0] <= p["default"] <= p["bounds"][1] and "unit" in p
+
+
+def test_sysid_cli_rejects_a_folder_that_is_no_log(tmp_path, capsys):
+    assert main(["sysid", str(tmp_path), "--out", str(tmp_path / "r")]) == 2
+    assert "not a drop-log folder" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def yaw_bias_campaign(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("campaign_yaw")
+    write_campaign(folder, SCENARIO, [700 + k for k in range(6)], effects=(parse_effect("rigging_yaw_bias:cn0=4e-4"),))
+    for truth in folder.glob("*/truth.json"):  # what the pipeline must do without
+        truth.unlink()
+    return folder
+
+
+def test_sysid_names_an_undeclared_yaw_bias_and_cuts_the_heading_error(yaw_bias_campaign, tmp_path):
+    result = run_sysid([yaw_bias_campaign])
+    rep = write_report(result, tmp_path / "report")
+    assert [e["name"] for e in rep["effects"]] == ["rigging_yaw_bias"]
+    cn0 = rep["effects"][0]["params"]["cn0"]
+    assert cn0["value"] == pytest.approx(4e-4, rel=0.1)
+    m = rep["metrics"]
+    for block in ("fit", "heldout"):
+        assert m["after"][block]["heading_rms_deg"] < 0.5 * m["before"][block]["heading_rms_deg"]
+        assert set(m["after"][block]) == {"position_rms_m", "descent_rate_rms_mps", "heading_rms_deg",
+                                          "touchdown_miss_m"}
+    on_disk = json.loads((tmp_path / "report" / "report.json").read_text())
+    assert on_disk["effects"] == rep["effects"] and isinstance(on_disk["unexplained"], bool)
+    for name in ("report.md", "residuals.png", "sysid.rrd"):
+        assert (tmp_path / "report" / name).stat().st_size > 0
+    assert "rigging_yaw_bias" in (tmp_path / "report" / "report.md").read_text()
+
+
+def test_sysid_claims_nothing_without_an_effect(tmp_path):
+    write_campaign(tmp_path, SCENARIO, [800 + k for k in range(6)])
+    rep = run_sysid([tmp_path])
+    assert rep["effects"] == []
+    assert rep["unexplained"] is False
+    assert set(EFFECTS) >= {c["name"] for c in rep["attribution"][0]}
