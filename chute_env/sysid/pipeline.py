@@ -10,7 +10,9 @@
    error-reduction ratio ERR = 1 - J_heldout(with) / J_heldout(without) is measured on the held-out drops (or the
    held-out last ``HOLDOUT_TIME_FRACTION`` of a single drop), over all channels and per channel. The best
    candidate is kept when ERR >= ``ERR_TOTAL_CLAIM`` overall or >= ``ERR_MIN`` in one channel (an effect may
-   touch two channels of a dozen), the overall ERR is at least ``ERR_TOTAL_MIN``, and the F-test on the fitting
+   touch two channels of a dozen), the overall ERR is at least ``ERR_TOTAL_MIN``, every held-out drop's cost
+   falls (an effect of the system or the day shows in every drop that meets it; a fit to one drop's gusts that
+   happens to suit another does not), and the F-test on the fitting
    drops (effective sample size of coloured residuals) gives p < ``F_P``; base factors and kept effects are
    refitted together and the search repeats on top of them, up to ``MAX_EFFECTS``.
 4. Refit of the base factors and the kept effects together, with standard errors and 95 % intervals.
@@ -160,23 +162,48 @@ def refit_all(data: Dataset, structure: Structure, free_of: dict) -> Structure:
     return fitmod.fit(data, with_free(structure, free_of)).structure
 
 
-def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: dict, k_cd0_prior: float) -> dict:
-    """Fit one candidate on top of ``current`` (effect parameters and k_CD0 free) and score it on the held-out
-    drops: overall and per channel (an effect may touch two channels of a dozen)."""
-    starts = []
-    for k_cd0 in (current.terms[0].values["k_cd0"], k_cd0_prior):  # the baseline may have absorbed the effect
+def _k_cd0_starts(current: Structure, k_cd0_prior: float) -> list[Structure]:
+    """``current`` with only k_CD0 free, from its own value and from the prior (the baseline may have absorbed
+    the effect into k_CD0)."""
+    out = []
+    for k_cd0 in (current.terms[0].values["k_cd0"], k_cd0_prior):
         base = current.freeze()
         base.terms[0].free = ("k_cd0",)
         base.terms[0].values["k_cd0"] = k_cd0
-        starts += [base.with_term(Term(cand.effect, dict(v), cand.free)) for v in cand.starts]
+        out.append(base)
+    return out
+
+
+def null_reference(sp: Split, current: Structure, k_cd0_prior: float) -> tuple[float, dict]:
+    """Fit and held-out channel costs of ``current`` refitted with the freedom every candidate gets (k_CD0 from
+    both starts) but no new effect: what a candidate must beat."""
+    res = fitmod.fit(sp.fit, fitmod.best_start(sp.fit, _k_cd0_starts(current, k_cd0_prior)))
+    return res.cost, _heldout_costs(sp, res.structure)
+
+
+def _heldout_costs(sp: Split, structure: Structure) -> dict:
+    """Held-out channel costs, plus each held-out drop's total under "_per_drop"."""
+    rows = sp.heldout.residual_sets([structure])[0]
+    out = channel_costs(rows, sp.heldout.scales)
+    out["_per_drop"] = [sum(channel_costs([r], sp.heldout.scales).values()) for r in rows]
+    return out
+
+
+def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: dict, k_cd0_prior: float) -> dict:
+    """Fit one candidate on top of ``current`` (effect parameters and k_CD0 free) and score it on the held-out
+    drops against :func:`null_reference`: overall, per channel and per drop."""
+    starts = [b.with_term(Term(cand.effect, dict(v), cand.free))
+              for b in _k_cd0_starts(current, k_cd0_prior) for v in cand.starts]
     res = fitmod.fit(sp.fit, fitmod.best_start(sp.fit, starts))
-    ho = channel_costs(sp.heldout.residual_sets([res.structure])[0], sp.heldout.scales)
-    j_ho, j_ho0 = sum(ho.values()), sum(ho0.values())
-    err_ch = {c: 1.0 - ho[c] / ho0[c] for c in ho if ho0.get(c, 0.0) > 0}
+    ho = _heldout_costs(sp, res.structure)
+    j_ho, j_ho0 = sum(ho["_per_drop"]), sum(ho0["_per_drop"])
+    err_ch = {c: 1.0 - ho[c] / ho0[c] for c in ho if not c.startswith("_") and ho0.get(c, 0.0) > 0}
+    err_drop = [1.0 - a / b for a, b in zip(ho["_per_drop"], ho0["_per_drop"], strict=True)]
     p = f_test(j_fit0, res.cost, len(cand.free), res.n_eff, len(res.structure.free))
     return {"name": cand.effect.name, "structure": res.structure, "fit_cost": res.cost, "heldout_cost": j_ho,
             "heldout_channels": ho, "err_heldout": 1.0 - j_ho / j_ho0 if j_ho0 > 0 else 0.0,
             "err_heldout_by_channel": err_ch, "err_channel_max": max(err_ch.values(), default=0.0),
+            "err_heldout_by_drop": err_drop,
             "err_fit": 1.0 - res.cost / j_fit0 if j_fit0 > 0 else 0.0, "f_p": p,
             "params": dict(res.structure.terms[-1].values)}
 
@@ -265,8 +292,6 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     sp.heldout.scales = scales
     say(f"baseline {baseline.terms[0].values}")
     current = baseline
-    j_fit = sp.fit.cost(current)
-    ho = channel_costs(sp.heldout.residual_sets([current])[0], scales)
     base_rows = sp.fit.residual_sets([current])[0]
     eq = [equation_errors(f, _sp_vector(f, current)) for f in sp.fit.flights]
     cands = library_candidates(sp.fit.flights, base_rows, eq, seed=seed, names=candidates)
@@ -274,6 +299,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     free_of: dict[str, tuple[str, ...]] = {}
     for _ in range(MAX_EFFECTS):
         used = set(current.names())
+        j_fit, ho = null_reference(sp, current, prior["k_cd0"])
         scored = [evaluate_candidate(sp, current, c, j_fit, ho, prior["k_cd0"]) for c in cands
                   if c.effect.name not in used]
         if not scored:
@@ -283,12 +309,11 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         top = scored[0]
         say(f"best candidate {top['name']}: held-out ERR {top['err_heldout']:.3f} (best channel "
             f"{top['err_channel_max']:.3f}), F-test p {top['f_p']:.2g}")
-        if score(top) < 1.0 or top["err_heldout"] < ERR_TOTAL_MIN or top["f_p"] > F_P:
+        if (score(top) < 1.0 or top["err_heldout"] < ERR_TOTAL_MIN or min(top["err_heldout_by_drop"]) <= 0.0
+                or top["f_p"] > F_P):
             break
         free_of[top["name"]] = top["structure"].terms[-1].free
         current = refit_all(sp.fit, top["structure"], free_of)
-        j_fit = sp.fit.cost(current)
-        ho = channel_costs(sp.heldout.residual_sets([current])[0], scales)
     result = fitmod.fit(sp.fit, with_free(current, free_of))
     final = result.structure
     se_jack = fitmod.jackknife_se(sp.fit, final)
