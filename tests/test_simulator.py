@@ -62,3 +62,18 @@ def test_decision_interval_must_be_a_multiple_of_the_step():
         Simulator(physics_dt=0.03, decision_dt=1.0)
     with pytest.raises(ValueError, match="must be > 0"):
         Simulator(physics_dt=0.0)
+
+
+def test_turbulence_intensity_scale(system):
+    """Scale 0 flies as no turbulence; the gust grows with the scale (same noise draws)."""
+    def drop(severity, scale):
+        s = calm_setup(system, turbulence=severity, turbulence_scale=scale, rng=np.random.default_rng(3))
+        sim = fly([s], until=60.0)
+        return sim.trajectory(0)
+
+    none, zero = drop("none", 1.0), drop("light", 0.0)
+    assert np.allclose(zero["state"], none["state"], atol=1e-9)
+    gust = {k: np.std(drop("light", k)["wz"]) for k in (0.3, 1.0)}
+    assert 0.2 < gust[0.3] / gust[1.0] < 0.4
+    with pytest.raises(ValueError, match="turbulence_scale"):
+        calm_setup(system, turbulence_scale=-1.0)
