@@ -54,6 +54,7 @@ class DropSetup:
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     thermals: np.ndarray | None = None  # (K, 4): x_c (m E), y_c (m N), radius (m), w_peak (m/s, up > 0)
     effects: tuple = ()  # ((Effect, values), ...) from chute_env.effects; applied when the drop starts
+    t0_s: float = 0.0  # clock at the start (s): a replay of a log segment keeps the log's time
     gravity: bool = True
     aerodynamics: bool = True
 
@@ -215,10 +216,10 @@ class Simulator:
             self._turbulent[i] = SEVERITY[s.turbulence] >= 0
             self.TURB[i] = stationary_state(s.rng) if self._turbulent[i] else 0.0
             self.P[i] = self.target[i] = 1.0
-            self.status[i], self.t[i], self.actions[i], self.actuations[i] = dyn.FLYING, 0.0, 0, 0
+            self.status[i], self.t[i], self.actions[i], self.actuations[i] = dyn.FLYING, s.t0_s, 0, 0
             self.history[i] = []
             if self.record:
-                self.history[i].append(self._record_row(i, 0.0, self.X[i], np.zeros(4), self._wind_at(i)))
+                self.history[i].append(self._record_row(i, s.t0_s, self.X[i], np.zeros(4), self._wind_at(i)))
 
     def _wind_at(self, i: int) -> np.ndarray:
         gust = np.zeros(3)

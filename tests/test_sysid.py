@@ -175,3 +175,12 @@ def test_sysid_claims_nothing_without_an_effect(tmp_path):
     assert rep["effects"] == []
     assert rep["unexplained"] is False
     assert set(EFFECTS) >= {c["name"] for c in rep["attribution"][0]}
+
+
+def test_single_drop_is_split_in_time_and_the_bias_found(yaw_bias_campaign):
+    rep = run_sysid([yaw_bias_campaign / "drop_03"])
+    assert rep["drops"]["heldout_by_time"] and rep["drops"]["heldout"][0].startswith("drop_03_t")
+    assert [e["name"] for e in rep["effects"]] == ["rigging_yaw_bias"]
+    assert rep["effects"][0]["params"]["cn0"]["value"] == pytest.approx(4e-4, rel=0.1)
+    m = rep["metrics"]
+    assert m["after"]["heldout"]["heading_rms_deg"] < 0.5 * m["before"]["heldout"]["heading_rms_deg"]

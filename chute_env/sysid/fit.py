@@ -9,7 +9,7 @@ one finite-difference step (``FD_STEP`` of the width) suits them all.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize
@@ -74,16 +74,13 @@ class Structure:
 
 @dataclass
 class Dataset:
-    """Flights with their wind bases and per-flight sample masks (held-out time)."""
+    """Flights with their wind bases and the channel scales of the cost."""
 
     flights: list[Flight]
-    masks: list[np.ndarray | None] = field(default_factory=list)
     scales: dict | None = None
 
     def __post_init__(self):
         self.bases = [wind_basis(f) for f in self.flights]
-        if not self.masks:
-            self.masks = [None] * len(self.flights)
 
     def residual_sets(self, structures: list[Structure]) -> list[list[dict]]:
         """Residual channels of every flight for every structure, from one batched replay."""
@@ -93,11 +90,7 @@ class Dataset:
         for _ in structures:
             row = []
             for i, f in enumerate(self.flights):
-                r = channels(f, outs[k], self.bases[i])
-                if self.masks[i] is not None:
-                    r = {c: (np.where(self.masks[i], v, np.nan) if not c.startswith("_") else v)
-                         for c, v in r.items()}
-                row.append(r)
+                row.append(channels(f, outs[k], self.bases[i]))
                 k += 1
             res.append(row)
         return res
@@ -207,7 +200,7 @@ def jackknife_se(data: Dataset, structure: Structure) -> np.ndarray | None:
     est = []
     for k in range(n):
         keep = [i for i in range(n) if i != k]
-        sub = Dataset([data.flights[i] for i in keep], [data.masks[i] for i in keep], data.scales)
+        sub = Dataset([data.flights[i] for i in keep], data.scales)
         est.append(fit(sub, structure, max_nfev=10).structure.theta())
     est = np.array(est)
     return np.sqrt((n - 1) / n * np.sum((est - est.mean(axis=0)) ** 2, axis=0))

@@ -18,6 +18,7 @@ noticed but could work with is kept in ``Flight.notes``. No row is dropped silen
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -67,6 +68,15 @@ class Flight:
     imu_offset_corr: float
     notes: list[str] = field(default_factory=list)
     _imu_splines: tuple = ()
+
+    def segment(self, i0: int, i1: int, name: str) -> Flight:
+        """The grid samples i0..i1-1 as a flight of their own (a replay of it starts at t[i0], on the log clock)."""
+        arrays = ("t", "pos_u", "vel_u", "euler", "rates_b", "yaw_rate_dot", "acc_u")
+        out = dataclasses.replace(self, name=name, notes=list(self.notes),
+                                  **{a: getattr(self, a)[i0:i1].copy() for a in arrays})
+        if self.lbar is not None:
+            out.lbar = self.lbar[i0:i1].copy()
+        return out
 
     def shift_imu(self, offset_s: float, corr: float = 0.0) -> Flight:
         """Resample the IMU channels for an IMU clock ``offset_s`` ahead of GPS time (stamp = true + offset)."""

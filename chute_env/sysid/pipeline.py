@@ -97,11 +97,15 @@ def align_imu_clocks(flights: list[Flight], min_corr: float = 0.7) -> None:
 
 
 def split(flights: list[Flight]) -> Split:
-    """Every third drop (sorted by name) is held out; a single drop is split in time instead."""
+    """Every third drop (sorted by name) is held out; a single drop is split in time instead: its last
+    ``HOLDOUT_TIME_FRACTION`` is replayed on its own from the measured state at the cut, so no error of the
+    fitted part carries over into the held-out part."""
     if len(flights) == 1:
         f = flights[0]
-        cut = f.t >= f.t[0] + (1.0 - HOLDOUT_TIME_FRACTION) * (f.t[-1] - f.t[0])
-        return Split(Dataset([f], [~cut]), Dataset([f], [cut]), [f.name], [f.name], True)
+        cut = int(np.searchsorted(f.t, f.t[0] + (1.0 - HOLDOUT_TIME_FRACTION) * (f.t[-1] - f.t[0])))
+        first = f.segment(0, cut, f"{f.name}_t0-{f.t[cut]:.0f}s")
+        last = f.segment(cut, len(f.t), f"{f.name}_t{f.t[cut]:.0f}-{f.t[-1]:.0f}s")
+        return Split(Dataset([first]), Dataset([last]), [first.name], [last.name], True)
     idx = list(range(len(flights)))
     held = [i for i in idx if i % 3 == 2] or [idx[-1]]
     fit = [i for i in idx if i not in held]
@@ -212,10 +216,7 @@ def _metrics(data: Dataset, structure: Structure) -> dict:
     rows = data.residual_sets([structure])[0]
     outs = replay(data.flights, [(i, structure.effects()) for i in range(len(data.flights))])
     per = []
-    for f, o, r, m in zip(data.flights, outs, rows, data.masks, strict=True):
-        if m is not None:
-            r = {k: (np.where(m, v, np.nan) if not k.startswith("_") else v) for k, v in r.items()}
-            r["x"], r["y"], r["z"] = (np.nan_to_num(r[c])[m] for c in ("x", "y", "z"))
+    for f, o, r in zip(data.flights, outs, rows, strict=True):
         per.append(metrics(f, o, r))
     return mean_metrics(per)
 

@@ -65,7 +65,7 @@ def initial_setup(flight: Flight, effects) -> DropSetup:
         system=flight.system, wind=WindProfile(flight.sonde_z, flight.sonde_w), release_u=pos_o,
         z_ground_msl=flight.z_ground_msl, heading_rad=float(yaw), roll_rad=float(roll), pitch_rad=float(pitch),
         velocity_u=vel_o, omega_b=omega, temperature_offset_k=flight.temperature_offset_k,
-        atmosphere=flight.atmosphere, turbulence="none", effects=tuple(effects),
+        atmosphere=flight.atmosphere, turbulence="none", effects=tuple(effects), t0_s=float(flight.t[0]),
     )
 
 
@@ -73,7 +73,8 @@ def replay(flights: list[Flight], jobs: list[tuple[int, tuple]]) -> list[ReplayO
     """Replay each job (flight index, ((Effect, values), ...)) in one batch; outputs on each flight's grid."""
     setups = [initial_setup(flights[i], eff) for i, eff in jobs]
     n_steps = max(len(flights[i].t) for i, _ in jobs) - 1
-    sim = Simulator(physics_dt=0.05, decision_dt=GRID_DT, record=False, max_time_s=n_steps * GRID_DT + 1.0)
+    t_end = max(flights[i].t[0] for i, _ in jobs) + n_steps * GRID_DT + 1.0
+    sim = Simulator(physics_dt=0.05, decision_dt=GRID_DT, record=False, max_time_s=t_end)
     sim.reset(setups)
     n = len(jobs)
     x_hist = np.empty((n_steps + 1, n, dyn.NX))

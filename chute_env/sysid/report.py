@@ -161,7 +161,7 @@ def rerun_overlay(result: dict, path: Path) -> Path:
     from chute_env.rerun_log import PALETTE, RrdFile, log_drop
 
     sp = result["_structures"]["split"]
-    groups = [sp.fit, sp.heldout] if not sp.by_time else [sp.fit]
+    groups = [sp.fit, sp.heldout]
     prefixes = []
     for data in groups:
         for f in data.flights:

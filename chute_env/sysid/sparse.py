@@ -36,9 +36,9 @@ def features(flight) -> tuple[np.ndarray, list[str]]:
 def _stack(data, structure):
     rows = data.residual_sets([structure])[0]
     xs, ys = [], []
-    for f, r, m in zip(data.flights, rows, data.masks, strict=True):
+    for f, r in zip(data.flights, rows, strict=True):
         x, names = features(f)
-        ok = np.isfinite(r["vz"]) & (m if m is not None else True)
+        ok = np.isfinite(r["vz"])
         xs.append(x[ok])
         ys.append(r["vz"][ok])
     return np.concatenate(xs), np.concatenate(ys), names
