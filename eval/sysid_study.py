@@ -49,8 +49,12 @@ DRAWS = {
 USER_MODULE = Path(__file__).resolve().parents[1] / "examples" / "user_effects.py"  # run from a checkout
 
 
+LIBRARY = tuple(EFFECTS)  # the candidates: the package's library, before any user module registers
+
+
 def run_case(case: str, seed: int, work: Path, scenario) -> dict:
-    """One campaign: ``case`` is 'none', a library effect, 'A+B' (two at once) or 'user:NAME'."""
+    """One campaign: ``case`` is 'none', a library effect, 'A+B' (two at once) or 'user:NAME' (an effect given
+    to synth-drop only, never to the candidates)."""
     rng = np.random.default_rng(seed)
     names = [] if case == "none" else case.removeprefix("user:").split("+")
     effects = []
@@ -61,7 +65,7 @@ def run_case(case: str, seed: int, work: Path, scenario) -> dict:
     folder = work / f"{case.replace(':', '_')}_{seed}"
     write_campaign(folder, scenario, [seed * 10 + k for k in range(6)], effects=tuple(effects))
     t0 = time.perf_counter()
-    rep = public(run_sysid([folder]))
+    rep = public(run_sysid([folder], candidates=LIBRARY))
     wall = time.perf_counter() - t0
     claimed = {e["name"]: e for e in rep["effects"]}
     params = []
@@ -74,7 +78,8 @@ def run_case(case: str, seed: int, work: Path, scenario) -> dict:
                                "ci95": [lo, hi], "inside": bool(lo <= v <= hi)})
     m = rep["metrics"]
     return {"case": case, "seed": seed, "injected": {e.name: v for e, v in effects}, "claimed": sorted(claimed),
-            "named": all(e.name in claimed for e, _ in effects) if effects else not claimed,
+            "named": (not claimed if case == "none" or case.startswith("user:")
+                      else all(e.name in claimed for e, _ in effects)),
             "unexplained": rep["unexplained"], "remaining": rep["remaining"], "params": params,
             "heldout_before": m["before"]["heldout"], "heldout_after": m["after"]["heldout"], "wall_s": wall}
 

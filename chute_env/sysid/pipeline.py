@@ -12,7 +12,9 @@
    candidate is kept when ERR >= ``ERR_TOTAL_CLAIM`` overall or >= ``ERR_MIN`` in one channel (an effect may
    touch two channels of a dozen), the overall ERR is at least ``ERR_TOTAL_MIN``, every held-out drop's cost
    falls (an effect of the system or the day shows in every drop that meets it; a fit to one drop's gusts that
-   happens to suit another does not), and the F-test on the fitting
+   happens to suit another does not) because of the effect itself (switched off on the held-out drops, with the
+   other fitted values kept, the cost must rise: a candidate that only absorbs one fitting drop's oddity helps
+   k_CD0, not the held-out drops), and the F-test on the fitting
    drops (effective sample size of coloured residuals) gives p < ``F_P``; base factors and kept effects are
    refitted together and the search repeats on top of them, up to ``MAX_EFFECTS``.
 4. Refit of the base factors and the kept effects together, with standard errors and 95 % intervals.
@@ -144,12 +146,21 @@ def f_test(j0: float, j1: float, p_extra: int, n_eff: float, p_total: int) -> fl
     return float(stats.f.sf(f, p_extra, dof))
 
 
+def claimable(r: dict) -> bool:
+    """The held-out evidence suffices: the cost falls by ``ERR_MIN`` in the candidate's best channel or by
+    ``ERR_TOTAL_CLAIM`` over all channels, by at least ``ERR_TOTAL_MIN`` overall, and in every held-out drop, and
+    in every held-out drop the effect itself lowers the cost (switching it off there raises it)."""
+    return ((r["err_channel_max"] >= ERR_MIN or r["err_heldout"] >= ERR_TOTAL_CLAIM)
+            and r["err_heldout"] >= ERR_TOTAL_MIN and min(r["err_heldout_by_drop"]) > 0.0
+            and min(r["err_direct_by_drop"]) > 0.0 and r["f_p"] <= F_P)
+
+
 def score(r: dict) -> float:
-    """A candidate's held-out evidence over the claim thresholds: >= 1 when it cuts the held-out cost by
-    ``ERR_MIN`` in its best channel or by ``ERR_TOTAL_CLAIM`` over all channels."""
+    """Ranking of candidates: the held-out evidence in the best channel and overall, each over its threshold
+    (summed, so a candidate that explains its own channel well wins a tie on the overall reduction)."""
     if r["err_heldout"] <= 0.0:
         return r["err_heldout"] / ERR_TOTAL_CLAIM
-    return max(r["err_channel_max"] / ERR_MIN, r["err_heldout"] / ERR_TOTAL_CLAIM)
+    return r["err_channel_max"] / ERR_MIN + r["err_heldout"] / ERR_TOTAL_CLAIM
 
 
 def with_free(structure: Structure, free_of: dict) -> Structure:
@@ -203,11 +214,15 @@ def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: 
     j_ho, j_ho0 = sum(ho["_per_drop"]), sum(ho0["_per_drop"])
     err_ch = {c: 1.0 - ho[c] / ho0[c] for c in ho if not c.startswith("_") and ho0.get(c, 0.0) > 0}
     err_drop = [1.0 - a / b for a, b in zip(ho["_per_drop"], ho0["_per_drop"], strict=True)]
+    # The same fit with the effect switched off on the held-out drops: a candidate that only absorbs one fitting
+    # drop's oddity (and so improves k_CD0) helps the held-out drops without acting on them.
+    off = _heldout_costs(sp, Structure(res.structure.terms[:-1]))
+    direct = [1.0 - a / b for a, b in zip(ho["_per_drop"], off["_per_drop"], strict=True)]
     p = f_test(j_fit0, res.cost, len(cand.free), res.n_eff, len(res.structure.free))
     return {"name": cand.effect.name, "structure": res.structure, "fit_cost": res.cost, "heldout_cost": j_ho,
             "heldout_channels": ho, "err_heldout": 1.0 - j_ho / j_ho0 if j_ho0 > 0 else 0.0,
             "err_heldout_by_channel": err_ch, "err_channel_max": max(err_ch.values(), default=0.0),
-            "err_heldout_by_drop": err_drop,
+            "err_heldout_by_drop": err_drop, "err_direct_by_drop": direct,
             "err_fit": 1.0 - res.cost / j_fit0 if j_fit0 > 0 else 0.0, "f_p": p,
             "params": dict(res.structure.terms[-1].values)}
 
@@ -306,12 +321,12 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         if not scored:
             break
         scored.sort(key=lambda r: -score(r))
-        rounds.append([{k: v for k, v in r.items() if k != "structure"} | {"score": score(r)} for r in scored])
+        rounds.append([{k: v for k, v in r.items() if k != "structure"} | {"score": score(r), "claimable": claimable(r)}
+                       for r in scored])
         top = scored[0]
         say(f"best candidate {top['name']}: held-out ERR {top['err_heldout']:.3f} (best channel "
             f"{top['err_channel_max']:.3f}), F-test p {top['f_p']:.2g}")
-        if (score(top) < 1.0 or top["err_heldout"] < ERR_TOTAL_MIN or min(top["err_heldout_by_drop"]) <= 0.0
-                or top["f_p"] > F_P):
+        if not claimable(top):
             break
         free_of[top["name"]] = top["structure"].terms[-1].free
         current = refit_all(sp.fit, top["structure"], free_of)
