@@ -184,3 +184,8 @@ def test_single_drop_is_split_in_time_and_the_bias_found(yaw_bias_campaign):
     assert rep["effects"][0]["params"]["cn0"]["value"] == pytest.approx(4e-4, rel=0.1)
     m = rep["metrics"]
     assert m["after"]["heldout"]["heading_rms_deg"] < 0.5 * m["before"]["heldout"]["heading_rms_deg"]
+
+
+def test_sysid_rejects_unknown_candidates(one_drop, capsys):
+    assert main(["sysid", str(one_drop), "--out", "unused", "--candidates", "breathing,wobble"]) == 2
+    assert "unknown candidate effect(s) ['wobble']" in capsys.readouterr().err

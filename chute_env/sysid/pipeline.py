@@ -38,6 +38,7 @@ from chute_env.sysid.fit import Dataset, Structure, Term
 from chute_env.sysid.flight import Flight, FlightDataError, load_flight
 from chute_env.sysid.replay import AERO, estimate_imu_offset, replay
 from chute_env.sysid.residuals import (
+    SIGMA,
     channel_costs,
     command_xcorr,
     equation_errors,
@@ -56,7 +57,7 @@ ERR_TOTAL_MIN = 0.01  # and the held-out cost over all channels must fall at lea
 F_P = 1e-3
 MAX_EFFECTS = 3
 HOLDOUT_TIME_FRACTION = 0.4
-XCORR_FACTOR = 2.0  # a command cross-correlation counts when it exceeds this many 99 % white-noise bands
+XCORR_FACTOR = 1.5  # an input cross-correlation counts when it exceeds this many 99 % bands
 PEAK_PROMINENCE = 20.0
 SPARSE_R2 = 0.25
 
@@ -264,21 +265,33 @@ def residual_tests(data: Dataset, structure: Structure) -> dict:
     return out
 
 
-def remaining_structure(data: Dataset, structure: Structure) -> list[str]:
-    """Signatures of what the model still misses (empty when the residual shows none of them)."""
-    tests = residual_tests(data, structure)
-    found = []
-    for ch in ("vz", "r"):
-        for f, t in zip(data.flights, tests[ch], strict=True):
-            xc = t["command_xcorr"]
-            for riser, v in xc["max_by_riser"].items():
-                if abs(v) > XCORR_FACTOR * xc["band99_by_riser"][riser]:
-                    found.append(f"{ch} residual correlates with {riser}'s command ({v:+.2f}) in {f.name}")
-            pk = t["spectral_peak"]
-            if pk["prominence"] and pk["prominence"] > PEAK_PROMINENCE:
-                found.append(f"{ch} residual has a spectral peak at {pk['peak_hz']:.3f} Hz ({pk['prominence']:.0f}x "
-                             f"the median level) in {f.name}")
-    return found
+def remaining_structure(datasets: list[Dataset], structure: Structure) -> list[str]:
+    """Signatures of what the model still misses (empty when the residual shows none of them). A structure counts
+    when, in at least half the drops where it can be tested (controlled drops for the input correlations), it is
+    statistically significant and at least as large as the channel's measurement scale: a fitted effect a few
+    per cent off leaves significant but negligible traces, and one drop's oddity is not a property of the system."""
+    hits: dict[str, list[str]] = {}
+    tested: dict[str, int] = {}
+    for data in datasets:
+        tests = residual_tests(data, structure)
+        for ch, size in (("vz", SIGMA["vz_hp"]), ("r", SIGMA["r"])):
+            for f, t in zip(data.flights, tests[ch], strict=True):
+                xc = t["command_xcorr"]
+                for name, v in xc["max_by_input"].items():
+                    key = f"{ch} residual follows {name}"
+                    tested[key] = tested.get(key, 0) + int(f.controlled)
+                    if (f.controlled and abs(v) > XCORR_FACTOR * xc["band99_by_input"][name]
+                            and xc["explained_by_input"][name] >= size):
+                        hits.setdefault(key, []).append(f"{f.name}: cross-correlation {v:+.2f}, "
+                                                        f"{xc['explained_by_input'][name]:.3g}")
+                pk = t["spectral_peak"]
+                key = f"{ch} residual has a spectral peak"
+                tested[key] = tested.get(key, 0) + 1
+                if pk["prominence"] and pk["prominence"] > PEAK_PROMINENCE and pk["amplitude"] >= size:
+                    hits.setdefault(key, []).append(f"{f.name}: {pk['peak_hz']:.3f} Hz, {pk['prominence']:.0f}x "
+                                                    f"the local trend, amplitude {pk['amplitude']:.3g}")
+    return [f"{key} in {len(v)} of {tested[key]} drops ({'; '.join(v)})" for key, v in hits.items()
+            if len(v) >= max(1, math.ceil(0.5 * tested[key]))]
 
 
 def _sp_vector(flight: Flight, structure: Structure) -> np.ndarray:
@@ -295,6 +308,9 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     say = progress or (lambda msg: None)
     for m in effect_modules:
         load_effect_module(m)
+    unknown = sorted(set(candidates or ()) - set(EFFECTS))
+    if unknown:
+        raise ValueError(f"sysid: unknown candidate effect(s) {unknown}; library {sorted(EFFECTS)}")
     logs = find_logs(paths)
     if not logs:
         raise FlightDataError("no drop logs given")
@@ -323,10 +339,11 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         scored.sort(key=lambda r: -score(r))
         rounds.append([{k: v for k, v in r.items() if k != "structure"} | {"score": score(r), "claimable": claimable(r)}
                        for r in scored])
-        top = scored[0]
+        ok = [r for r in scored if claimable(r)]
+        top = ok[0] if ok else scored[0]
         say(f"best candidate {top['name']}: held-out ERR {top['err_heldout']:.3f} (best channel "
-            f"{top['err_channel_max']:.3f}), F-test p {top['f_p']:.2g}")
-        if not claimable(top):
+            f"{top['err_channel_max']:.3f}), F-test p {top['f_p']:.2g}" + ("" if ok else "; not supported"))
+        if not ok:
             break
         free_of[top["name"]] = top["structure"].terms[-1].free
         current = refit_all(sp.fit, top["structure"], free_of)
@@ -335,7 +352,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     se_jack = fitmod.jackknife_se(sp.fit, final)
     if se_jack is not None:
         result.se = np.maximum(result.se, se_jack)
-    remaining = remaining_structure(sp.heldout, final) + remaining_structure(sp.fit, final)
+    remaining = remaining_structure([sp.fit, sp.heldout], final)
     sparse = sparse_residual_model(sp.fit, sp.heldout, final)
     if sparse["heldout_r2"] is not None and sparse["heldout_r2"] > SPARSE_R2:
         remaining.append(f"sparse regression explains {sparse['heldout_r2']:.0%} of the held-out vz residual: "

@@ -175,13 +175,13 @@ def whiteness(e: np.ndarray, lags: int = 20) -> dict:
 
 
 def spectral_peak(e: np.ndarray, fmin: float = 0.04) -> dict:
-    """Welch spectrum of a residual: the frequency (Hz) of its most prominent peak above ``fmin`` and the
+    """Welch spectrum of a residual: the frequency (Hz) of its most prominent peak above ``fmin``, the
     prominence, the peak's power over the geometric mean of the median powers 2-6 bins to its left and to its
-    right (the local trend of a power-law spectrum). A red residual (turbulence, slow drifts) has prominences of a
-    few; a periodic one, tens or more."""
+    right (the local trend of a power-law spectrum), and the amplitude of the sinusoid at that frequency. A red
+    residual (turbulence, slow drifts) has prominences of a few; a periodic one, tens or more."""
     e = e[np.isfinite(e)]
     if len(e) < 64:
-        return {"peak_hz": None, "prominence": None}
+        return {"peak_hz": None, "prominence": None, "amplitude": None}
     f, p = signal.welch(e - e.mean(), fs=1.0 / GRID_DT, nperseg=min(128, len(e)))
     best_k, best = None, 0.0
     for k in np.flatnonzero(f >= fmin):
@@ -192,34 +192,45 @@ def spectral_peak(e: np.ndarray, fmin: float = 0.04) -> dict:
         if prom > best:
             best_k, best = k, prom
     if best_k is None:
-        return {"peak_hz": None, "prominence": None}
-    return {"peak_hz": float(f[best_k]), "prominence": float(best)}
+        return {"peak_hz": None, "prominence": None, "amplitude": None}
+    tt = np.arange(len(e)) * GRID_DT
+    x = np.column_stack([np.sin(2 * np.pi * f[best_k] * tt), np.cos(2 * np.pi * f[best_k] * tt)])
+    c, *_ = np.linalg.lstsq(x, e - e.mean(), rcond=None)
+    return {"peak_hz": float(f[best_k]), "prominence": float(best), "amplitude": float(np.hypot(*c))}
 
 
 def command_xcorr(flight: Flight, e: np.ndarray, max_lag_s: float = 20.0) -> dict:
-    """Largest normalized cross-correlation of a residual with each riser's commanded venting at lags 0..max_lag
-    (residual after the command), and each riser's 99 % band under independence. Both series are coloured (held
-    commands, slow residuals), so the band uses Bartlett's variance sum_k rho_e(k) rho_u(k) / n, not 1/n."""
+    """Largest normalized cross-correlation of a residual with each input at lags 0..max_lag (residual after the
+    input) and each input's 99 % band under independence. Inputs: each riser's commanded venting, and (with riser
+    telemetry) the yaw input of Eq. 23, the dynamic-asymmetry coefficient C_n(l). Both series are coloured (held
+    commands, slow residuals), so the band uses Bartlett's variance sum_k rho_e(k) rho_u(k) / n, not 1/n.
+    ``explained`` is |rho| times the residual's RMS: the size of the input-driven part, to weigh against the
+    channel's measurement scale."""
     ok = np.isfinite(e)
     e = np.where(ok, e - np.nanmean(e), 0.0)
     cmd = 1.0 - ACTION_PRESSURE[flight.action_at(flight.t + 0.25)]  # (n, 4): 1 where riser k is commanded vented
+    inputs = {f"riser{k + 1}": cmd[:, k] for k in range(4)}
+    if flight.lbar is not None:
+        peak = flight.system.control.yaw_moment_peak
+        inputs["yaw_input"] = np.array([yaw_asymmetry_coefficient(lb, peak) for lb in flight.lbar])
     n = len(e)
     lags = range(0, int(max_lag_s / GRID_DT) + 1)
     kmax = min(n - 1, int(60.0 / GRID_DT))
     rho_e = _acf(e, kmax)
-    best, band = {}, {}
-    for k in range(4):
-        u = cmd[:, k] - cmd[:, k].mean()
+    rms = float(np.sqrt(np.sum(e**2) / max(ok.sum(), 1)))
+    best, band, explained = {}, {}, {}
+    for name, u in inputs.items():
+        u = u - u.mean()
         su = np.sqrt(np.sum(u**2))
-        name = f"riser{k + 1}"
         if su == 0 or not ok.any():
-            best[name], band[name] = 0.0, 1.0
+            best[name], band[name], explained[name] = 0.0, 1.0, 0.0
             continue
         vals = [np.sum(e[lag:] * u[:n - lag]) / (np.sqrt(np.sum(e[lag:] ** 2)) * su + 1e-30) for lag in lags]
         best[name] = float(max(vals, key=abs))
         var = (1.0 + 2.0 * np.sum(rho_e[1:] * _acf(u, kmax)[1:])) / ok.sum()
         band[name] = float(2.58 * math.sqrt(max(var, 1.0 / ok.sum())))
-    return {"max_by_riser": best, "band99_by_riser": band}
+        explained[name] = abs(best[name]) * rms
+    return {"max_by_input": best, "band99_by_input": band, "explained_by_input": explained}
 
 
 def _acf(x: np.ndarray, kmax: int) -> np.ndarray:
