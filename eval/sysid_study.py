@@ -85,17 +85,30 @@ def run_case(case: str, seed: int, work: Path, scenario) -> dict:
 
 
 def summarize(rows: list[dict]) -> str:
-    lines = ["| case | runs | named | held-out position RMS before -> after (m, median) | ratio <= 0.5 | "
-             "params inside ci95 | unexplained |", "|---|---|---|---|---|---|---|"]
+    """Markdown table: per case, how often the injected effects were named (for 'none' and user effects: nothing
+    claimed), held-out metrics before -> after (medians), runs with position RMS at least halved, parameters
+    inside their 95 % intervals, runs reported unexplained."""
+    lines = ["| case | runs | named | position RMS (m) | descent-rate RMS (m/s) | heading RMS (deg) | "
+             "touchdown miss (m) | position halved | params in ci95 | unexplained |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for case in dict.fromkeys(r["case"] for r in rows):
         rs = [r for r in rows if r["case"] == case]
-        b = np.median([r["heldout_before"]["position_rms_m"] for r in rs])
-        a = np.median([r["heldout_after"]["position_rms_m"] for r in rs])
+
+        def med(k, rs=rs):
+            b = np.median([r["heldout_before"][k] for r in rs])
+            a = np.median([r["heldout_after"][k] for r in rs])
+            return f"{b:.3g} -> {a:.3g}"
+
         halved = sum(r["heldout_after"]["position_rms_m"] <= 0.5 * r["heldout_before"]["position_rms_m"] for r in rs)
         ps = [p for r in rs for p in r["params"]]
-        lines.append(f"| {case} | {len(rs)} | {sum(r['named'] for r in rs)} | {b:.1f} -> {a:.1f} | {halved} | "
-                     f"{sum(p['inside'] for p in ps)}/{len(ps)} | {sum(r['unexplained'] for r in rs)} |")
+        lines.append(f"| {case} | {len(rs)} | {sum(r['named'] for r in rs)} | {med('position_rms_m')} | "
+                     f"{med('descent_rate_rms_mps')} | {med('heading_rms_deg')} | {med('touchdown_miss_m')} | "
+                     f"{halved} | {sum(p['inside'] for p in ps)}/{len(ps)} | {sum(r['unexplained'] for r in rs)} |")
     return "\n".join(lines) + "\n"
+
+
+def summarize_file(path: str) -> str:
+    return summarize(json.loads(Path(path).read_text()))
 
 
 def main(argv=None) -> int:
