@@ -107,10 +107,6 @@ def summarize(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def summarize_file(path: str) -> str:
-    return summarize(json.loads(Path(path).read_text()))
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=4)

@@ -27,7 +27,6 @@ import numpy as np
 from scipy.interpolate import make_smoothing_spline
 
 from chute_env.droplog import DropLog, DropLogError, read_drop_log
-from chute_env.frames import euler_to_quat
 from chute_env.params import ConfigError, SystemParams, validate_model
 
 GRID_DT = 0.5  # s, the identification grid
@@ -100,8 +99,6 @@ class Flight:
         k = np.searchsorted(self.action_t, np.asarray(times) + 1e-9, side="right") - 1
         return np.where(k >= 0, self.action[np.clip(k, 0, None)], 0)
 
-    def quat_nb(self) -> np.ndarray:
-        return np.array([euler_to_quat(*e) for e in self.euler])
 
 
 def _line(rows: np.ndarray, i: int) -> int:
