@@ -211,19 +211,13 @@ def _cmd_effects(args) -> int:
 
 def _cmd_sysid(args) -> int:
     from chute_env.effects import load_effect_module
-    from chute_env.sysid.pipeline import list_effects, run_sysid
+    from chute_env.sysid.pipeline import run_sysid
     from chute_env.sysid.report import write_report
 
+    if args.list_effects:  # the candidate library is the effect library
+        return _cmd_effects(args)
     for module in args.effect_module:
         load_effect_module(module)
-    if args.list_effects:
-        lib = list_effects()
-        if args.json:
-            print(json.dumps(lib, indent=2))
-        else:
-            for e in lib:
-                print(f"{e['name']}: {e['description']}")
-        return 0
     if not args.logs or not args.out:
         raise ValueError("sysid: give LOG_DIR... and --out DIR (or --list-effects)")
     names = args.candidates.split(",") if args.candidates else None

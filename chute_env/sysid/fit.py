@@ -43,10 +43,9 @@ class Structure:
     def with_term(self, term: Term) -> Structure:
         return Structure([Term(t.effect, dict(t.values), t.free) for t in self.terms] + [term])
 
-    def freeze(self, keep_free: set[str] = frozenset()) -> Structure:
-        """A copy with every parameter fixed except the effects named in ``keep_free`` (all of theirs)."""
-        return Structure([Term(t.effect, dict(t.values), t.free if t.effect.name in keep_free else ())
-                          for t in self.terms])
+    def freeze(self) -> Structure:
+        """A copy with every parameter fixed."""
+        return Structure([Term(t.effect, dict(t.values)) for t in self.terms])
 
     @property
     def free(self) -> list[tuple[int, str]]:
@@ -117,11 +116,8 @@ class Dataset:
 class FitResult:
     structure: Structure
     cost: float
-    n: int
     se: np.ndarray
     n_eff: float
-    success: bool
-    nfev: int
 
     def ci95(self) -> list[tuple[float, float]]:
         lo, hi = self.structure.bounds()
@@ -152,7 +148,7 @@ def fit(data: Dataset, structure: Structure, *, max_nfev: int = MAX_NFEV) -> Fit
     theta0 = np.clip(theta0, lo, hi)
     if len(theta0) == 0:
         v = data.vectors([structure])[0]
-        return FitResult(structure, float(v @ v), len(v), np.zeros(0), data.n_eff(v), True, 1)
+        return FitResult(structure, float(v @ v), np.zeros(0), data.n_eff(v))
     cache: dict[bytes, np.ndarray] = {}
 
     def fun(theta):
@@ -186,7 +182,7 @@ def fit(data: Dataset, structure: Structure, *, max_nfev: int = MAX_NFEV) -> Fit
         se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     except np.linalg.LinAlgError:
         se = np.full(len(theta0), math.inf)
-    return FitResult(best, cost, n, se, n_eff, bool(sol.success), int(sol.nfev))
+    return FitResult(best, cost, se, n_eff)
 
 
 def jackknife_se(data: Dataset, structure: Structure) -> np.ndarray | None:

@@ -28,6 +28,7 @@ from scipy.interpolate import make_smoothing_spline
 
 from chute_env.droplog import DropLog, DropLogError, read_drop_log
 from chute_env.params import ConfigError, SystemParams, validate_model
+from chute_env.wind import WindProfile
 
 GRID_DT = 0.5  # s, the identification grid
 MIN_DURATION_S = 30.0
@@ -52,32 +53,28 @@ class Flight:
     euler: np.ndarray  # (n, 3) roll, pitch, yaw (rad; yaw unwrapped), of {b} in NED
     rates_b: np.ndarray  # (n, 3) p, q, r (rad/s); NaN columns when the log has no rates
     yaw_rate_dot: np.ndarray  # (n,) dr/dt from the rate spline (rad/s^2)
-    acc_u: np.ndarray  # (n, 3) container acceleration from the GPS-velocity spline (m/s^2)
     lbar: np.ndarray | None  # (n, 4) riser telemetry, None when the log has none
     action_t: np.ndarray  # times of the commanded-action samples (s)
     action: np.ndarray  # commanded action at those times (0-8)
-    sonde_z: np.ndarray
-    sonde_w: np.ndarray  # (m, 2) m/s
+    sonde: WindProfile  # the dropsonde's mean wind (m/s, ENU) against altitude
     system: SystemParams
     z_ground_msl: float
     temperature_offset_k: float
     atmosphere: str
-    target_xy: np.ndarray
     imu_offset_s: float
-    imu_offset_corr: float
     notes: list[str] = field(default_factory=list)
     _imu_splines: tuple = ()
 
     def segment(self, i0: int, i1: int, name: str) -> Flight:
         """The grid samples i0..i1-1 as a flight of their own (a replay of it starts at t[i0], on the log clock)."""
-        arrays = ("t", "pos_u", "vel_u", "euler", "rates_b", "yaw_rate_dot", "acc_u")
+        arrays = ("t", "pos_u", "vel_u", "euler", "rates_b", "yaw_rate_dot")
         out = dataclasses.replace(self, name=name, notes=list(self.notes),
                                   **{a: getattr(self, a)[i0:i1].copy() for a in arrays})
         if self.lbar is not None:
             out.lbar = self.lbar[i0:i1].copy()
         return out
 
-    def shift_imu(self, offset_s: float, corr: float = 0.0) -> Flight:
+    def shift_imu(self, offset_s: float) -> Flight:
         """Resample the IMU channels for an IMU clock ``offset_s`` ahead of GPS time (stamp = true + offset)."""
         eul_spl, rate_spl = self._imu_splines
         tt = self.t + offset_s
@@ -87,7 +84,7 @@ class Flight:
         else:
             self.rates_b = np.stack([s(tt) for s in rate_spl], axis=1)
             self.yaw_rate_dot = rate_spl[2].derivative()(tt)
-        self.imu_offset_s, self.imu_offset_corr = offset_s, corr
+        self.imu_offset_s = offset_s
         return self
 
     @property
@@ -98,7 +95,6 @@ class Flight:
         """The commanded action held from its last sample (0 before the first)."""
         k = np.searchsorted(self.action_t, np.asarray(times) + 1e-9, side="right") - 1
         return np.where(k >= 0, self.action[np.clip(k, 0, None)], 0)
-
 
 
 def _line(rows: np.ndarray, i: int) -> int:
@@ -118,7 +114,7 @@ def _spline(t, y):
     scale = np.median(np.diff(tw)) ** 3
     for lam in scale * np.logspace(-2, 6, 17):
         err = 0.0
-        for k in range(1, 4):  # interior folds only: the ends of a window extrapolate
+        for k in range(1, 4):  # three of the five folds: enough to rank the weights, at 60 % of the cost
             keep = folds != k
             err += np.sum((make_smoothing_spline(tw[keep], yw[keep], lam=lam)(tw[~keep]) - yw[~keep]) ** 2)
         if err < best:
@@ -180,8 +176,13 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
         notes.append(f"{tpath}: no complete GPS velocity columns; velocity from the position spline")
         vel_spl = [s.derivative() for s in pos_spl]
 
+    wpath = path / "wind.csv" if path else Path("wind.csv")
     if log.wind["z"].size < 2:
-        raise FlightDataError(f"{path / 'wind.csv' if path else 'wind.csv'}: need at least two sonde levels")
+        raise FlightDataError(f"{wpath}: need at least two sonde levels")
+    try:
+        sonde = WindProfile(log.wind["z"], np.stack([log.wind["wx"], log.wind["wy"]], axis=1))
+    except ValueError as exc:
+        raise FlightDataError(f"{wpath}: {exc}") from None
     meta = log.meta
     mpath = path / "meta.json" if path else Path("meta.json")
     try:
@@ -226,11 +227,11 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
         name=name, path=path, t=grid,
         pos_u=np.stack([s(grid) for s in pos_spl], axis=1), vel_u=np.stack([s(grid) for s in vel_spl], axis=1),
         euler=np.empty((len(grid), 3)), rates_b=np.empty((len(grid), 3)), yaw_rate_dot=np.empty(len(grid)),
-        acc_u=np.stack([s.derivative()(grid) for s in vel_spl], axis=1), lbar=lbar,
+        lbar=lbar,
         action_t=t[act], action=tr["action"][act].astype(int),
-        sonde_z=np.asarray(log.wind["z"], float), sonde_w=np.stack([log.wind["wx"], log.wind["wy"]], axis=1),
+        sonde=sonde,
         system=system, z_ground_msl=float(meta["drop_zone_elevation_m"]),
         temperature_offset_k=float(atm.get("temperature_offset_k", 0.0)), atmosphere=str(atm.get("model", "isa")),
-        target_xy=np.asarray(meta.get("target_m", [0.0, 0.0]), float), imu_offset_s=0.0, imu_offset_corr=0.0,
+        imu_offset_s=0.0,
         notes=notes, _imu_splines=(eul_spl, rate_spl),
     ).shift_imu(0.0)

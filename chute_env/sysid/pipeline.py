@@ -91,7 +91,7 @@ def align_imu_clocks(flights: list[Flight], min_corr: float = 0.7) -> None:
     for f, o in zip(flights, outs, strict=True):
         d, c = estimate_imu_offset(f, o)
         if c >= min_corr:
-            f.shift_imu(d, c)
+            f.shift_imu(d)
             f.notes.append(f"IMU clock ahead of GPS by {d:+.3f} s (yaw-response correlation {c:.2f}); removed")
         elif f.controlled:
             f.notes.append(f"IMU clock offset not estimated (yaw-response correlation {c:.2f} < {min_corr})")
@@ -126,7 +126,7 @@ def two_step_baseline(data: Dataset, prior: dict) -> tuple[Structure, list[dict]
     s = Structure.base(prior, free=("k_cd0", "k_cda"))
     step1 = Dataset([data.flights[i] for i in unc], scales=data.scales) if unc else data
     r0 = fitmod.fit(step1, s)
-    scales = residual_scales([r for r in data.residual_sets([r0.structure])[0]])
+    scales = residual_scales(data.residual_sets([r0.structure])[0])
     data.scales = step1.scales = scales
     r1 = fitmod.fit(step1, r0.structure)
     steps.append({"step": 1, "drops": [f.name for f in step1.flights], "free": ["k_cd0", "k_cda"],
@@ -229,12 +229,7 @@ def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: 
 
 
 def _metrics(data: Dataset, structure: Structure) -> dict:
-    rows = data.residual_sets([structure])[0]
-    outs = replay(data.flights, [(i, structure.effects()) for i in range(len(data.flights))])
-    per = []
-    for f, o, r in zip(data.flights, outs, rows, strict=True):
-        per.append(metrics(f, o, r))
-    return mean_metrics(per)
+    return mean_metrics([metrics(r) for r in data.residual_sets([structure])[0]])
 
 
 def residual_tests(data: Dataset, structure: Structure) -> dict:
@@ -248,7 +243,7 @@ def residual_tests(data: Dataset, structure: Structure) -> dict:
             if ch not in r:
                 continue
             e = r[ch]
-            per.append({"whiteness": whiteness(e), "spectral_peak": spectral_peak(e),
+            per.append({"drop": f.name, "whiteness": whiteness(e), "spectral_peak": spectral_peak(e),
                         "command_xcorr": command_xcorr(f, e)})
         out[ch] = per
     reg = {}
@@ -265,17 +260,19 @@ def residual_tests(data: Dataset, structure: Structure) -> dict:
     return out
 
 
-def remaining_structure(datasets: list[Dataset], structure: Structure) -> list[str]:
+def remaining_structure(tested_sets: list[tuple[Dataset, dict]]) -> list[str]:
     """Signatures of what the model still misses (empty when the residual shows none of them). A structure counts
     when, in at least half the drops where it can be tested (controlled drops for the input correlations), it is
     statistically significant and at least as large as the channel's measurement scale: a fitted effect a few
-    per cent off leaves significant but negligible traces, and one drop's oddity is not a property of the system."""
+    per cent off leaves significant but negligible traces, and one drop's oddity is not a property of the system.
+    ``tested_sets``: (dataset, its :func:`residual_tests`) pairs."""
     hits: dict[str, list[str]] = {}
     tested: dict[str, int] = {}
-    for data in datasets:
-        tests = residual_tests(data, structure)
+    for data, tests in tested_sets:
+        by_name = {f.name: f for f in data.flights}
         for ch, size in (("vz", SIGMA["vz_hp"]), ("r", SIGMA["r"])):
-            for f, t in zip(data.flights, tests[ch], strict=True):
+            for t in tests[ch]:
+                f = by_name[t["drop"]]
                 xc = t["command_xcorr"]
                 for name, v in xc["max_by_input"].items():
                     key = f"{ch} residual follows {name}"
@@ -352,7 +349,8 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     se_jack = fitmod.jackknife_se(sp.fit, final)
     if se_jack is not None:
         result.se = np.maximum(result.se, se_jack)
-    remaining = remaining_structure([sp.fit, sp.heldout], final)
+    tests_after = {"fit": residual_tests(sp.fit, final), "heldout": residual_tests(sp.heldout, final)}
+    remaining = remaining_structure([(sp.fit, tests_after["fit"]), (sp.heldout, tests_after["heldout"])])
     sparse = sparse_residual_model(sp.fit, sp.heldout, final)
     if sparse["heldout_r2"] is not None and sparse["heldout_r2"] > SPARSE_R2:
         remaining.append(f"sparse regression explains {sparse['heldout_r2']:.0%} of the held-out vz residual: "
@@ -382,26 +380,10 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "sparse_regression": sparse,
         "metrics": {"before": {"fit": _metrics(sp.fit, baseline), "heldout": _metrics(sp.heldout, baseline)},
                     "after": {"fit": _metrics(sp.fit, final), "heldout": _metrics(sp.heldout, final)}},
-        "residual_tests": {"before": _jsonable(residual_tests(sp.heldout, baseline)),
-                           "after": _jsonable(residual_tests(sp.heldout, final))},
+        "residual_tests": {"before": residual_tests(sp.heldout, baseline), "after": tests_after["heldout"]},
         "channel_scales": scales,
         "thresholds": {"err_min": ERR_MIN, "err_total_claim": ERR_TOTAL_CLAIM, "err_total_min": ERR_TOTAL_MIN,
                        "f_p": F_P, "max_effects": MAX_EFFECTS,
                        "xcorr_bands": XCORR_FACTOR, "peak_prominence": PEAK_PROMINENCE, "sparse_r2": SPARSE_R2},
         "_structures": {"before": baseline, "after": final, "split": sp},
     }
-
-
-def _jsonable(o):
-    if isinstance(o, dict):
-        return {k: _jsonable(v) for k, v in o.items()}
-    if isinstance(o, list):
-        return [_jsonable(v) for v in o]
-    if isinstance(o, float) and not math.isfinite(o):
-        return None
-    return o
-
-
-def list_effects() -> list[dict]:
-    """The candidate library as ``chute sysid --list-effects --json`` prints it."""
-    return [e.describe() for e in EFFECTS.values()]

@@ -20,7 +20,6 @@ from chute_env.frames import euler_to_quat, quat_to_euler, r_ub_batch
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.simulator import DropSetup, SimulationError, Simulator
 from chute_env.sysid.flight import GRID_DT, Flight
-from chute_env.wind import WindProfile
 
 
 class AeroFactors(Effect):
@@ -62,7 +61,7 @@ def initial_setup(flight: Flight, effects) -> DropSetup:
     pos_o = flight.pos_u[0] - r[:, 2] * z_pl
     vel_o = flight.vel_u[0] - r @ np.cross(omega, [0.0, 0.0, z_pl])
     return DropSetup(
-        system=flight.system, wind=WindProfile(flight.sonde_z, flight.sonde_w), release_u=pos_o,
+        system=flight.system, wind=flight.sonde, release_u=pos_o,
         z_ground_msl=flight.z_ground_msl, heading_rad=float(yaw), roll_rad=float(roll), pitch_rad=float(pitch),
         velocity_u=vel_o, omega_b=omega, temperature_offset_k=flight.temperature_offset_k,
         atmosphere=flight.atmosphere, turbulence="none", effects=tuple(effects), t0_s=float(flight.t[0]),
@@ -83,7 +82,7 @@ def replay(flights: list[Flight], jobs: list[tuple[int, tuple]]) -> list[ReplayO
     n_flying = np.full(n, n_steps + 1)
     valid = np.ones(n, dtype=bool)
     acts = np.stack([flights[i].action_at(flights[i].t[0] + GRID_DT * (np.arange(n_steps) + 0.5))
-                     if len(flights[i].t) > 1 else np.zeros(n_steps, int) for i, _ in jobs], axis=1)
+                     for i, _ in jobs], axis=1)
     for k in range(n_steps):
         try:
             sim.step(acts[k])

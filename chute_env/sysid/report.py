@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 
 from chute_env import __version__
-from chute_env.fileio import atomic_write
+from chute_env.fileio import atomic_write, temp_beside
 from chute_env.sysid.fit import Dataset, Structure
 from chute_env.sysid.replay import replay
 from chute_env.sysid.residuals import channels, tilt_envelope
@@ -118,17 +119,22 @@ def markdown(rep: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot(rep: dict, result: dict, path: Path) -> None:
+def replay_sets(result: dict) -> list[tuple[Dataset, list[dict], list[dict]]]:
+    """(dataset, before columns, after columns) for the fitting and the held-out drops: replayed once for both the
+    plot and the overlay."""
+    s = result["_structures"]
+    return [(data, replay_columns(data, s["before"]), replay_columns(data, s["after"]))
+            for data in (s["split"].fit, s["split"].heldout)]
+
+
+def plot(heldout: tuple[Dataset, list[dict], list[dict]], path: Path) -> None:
     """Measured, before and after for every held-out drop: altitude error, descent rate, heading, tilt."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    sp = result["_structures"]["split"]
-    data = sp.heldout
-    before = replay_columns(data, result["_structures"]["before"])
-    after = replay_columns(data, result["_structures"]["after"])
+    data, before, after = heldout
     n = len(data.flights)
     fig, ax = plt.subplots(4, n, figsize=(5 * n, 10), squeeze=False, sharex="col")
     for j, f in enumerate(data.flights):
@@ -150,26 +156,25 @@ def plot(rep: dict, result: dict, path: Path) -> None:
         ax[3, j].set_xlabel("t (s)")
     ax[1, 0].legend()
     fig.tight_layout()
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=90)
-    plt.close(fig)
-    tmp.replace(path)
+    tmp = temp_beside(path, suffix=".png")
+    try:
+        fig.savefig(tmp, dpi=90)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        tmp.unlink(missing_ok=True)
 
 
-def rerun_overlay(result: dict, path: Path) -> Path:
+def rerun_overlay(sets: list[tuple[Dataset, list[dict], list[dict]]], path: Path) -> Path:
     """Measured, before and after of every drop in one recording (prefixes measured/, before/, after/)."""
     from chute_env.rerun_log import PALETTE, RrdFile, log_drop
 
-    sp = result["_structures"]["split"]
-    groups = [sp.fit, sp.heldout]
     prefixes = []
-    for data in groups:
+    for data, _, _ in sets:
         for f in data.flights:
             prefixes += [f"measured/{f.name}", f"before/{f.name}", f"after/{f.name}"]
     with RrdFile(path, prefixes=prefixes[:9], app_id="chute_sysid") as rrd:
-        for data in groups:
-            b = replay_columns(data, result["_structures"]["before"])
-            a = replay_columns(data, result["_structures"]["after"])
+        for data, b, a in sets:
             for j, f in enumerate(data.flights):
                 for prefix, cols, color in ((f"measured/{f.name}", measured_columns(f), PALETTE[0]),
                                             (f"before/{f.name}", b[j], PALETTE[1]),
@@ -185,8 +190,9 @@ def write_report(result: dict, out: Path, *, plots: bool = True, rrd: bool = Tru
     rep = public(result)
     atomic_write(out / "report.json", json.dumps(rep, indent=2) + "\n")
     atomic_write(out / "report.md", markdown(rep))
+    sets = replay_sets(result) if plots or rrd else []
     if plots:
-        plot(rep, result, out / "residuals.png")
+        plot(sets[1], out / "residuals.png")
     if rrd:
-        rerun_overlay(result, out / "sysid.rrd")
+        rerun_overlay(sets, out / "sysid.rrd")
     return rep

@@ -142,8 +142,9 @@ def residual_scales(rows: list[dict]) -> dict[str, float]:
     return out
 
 
-def metrics(flight: Flight, out: ReplayOutput, res: dict[str, np.ndarray]) -> dict[str, float]:
-    """position RMS (3-D, m), descent-rate RMS (m/s), heading RMS (deg), touchdown miss (m, horizontal)."""
+def metrics(res: dict[str, np.ndarray]) -> dict[str, float]:
+    """From one drop's residual channels: position RMS (3-D, m), descent-rate RMS (m/s), heading RMS (deg),
+    touchdown miss (m, horizontal)."""
     pos = np.sqrt(np.mean(res["x"] ** 2 + res["y"] ** 2 + res["z"] ** 2))
     return {"position_rms_m": float(pos), "descent_rate_rms_mps": float(np.sqrt(np.nanmean(res["vz"] ** 2))),
             "heading_rms_deg": float(np.degrees(np.sqrt(np.nanmean(res["_yaw"] ** 2)))),
@@ -167,9 +168,8 @@ def whiteness(e: np.ndarray, lags: int = 20) -> dict:
     e = e[np.isfinite(e)]
     if len(e) < 3 * lags:
         return {"ljung_box_p": None, "acf_outside_band": None}
-    e = e - e.mean()
-    acf = np.correlate(e, e, "full")[len(e) - 1:len(e) + lags] / np.dot(e, e)
-    lb = acorr_ljungbox(e, lags=[lags])
+    acf = _acf(e, lags)
+    lb = acorr_ljungbox(e - e.mean(), lags=[lags])
     return {"ljung_box_p": float(lb["lb_pvalue"].iloc[0]),
             "acf_outside_band": float(np.mean(np.abs(acf[1:]) > 1.96 / math.sqrt(len(e))))}
 
