@@ -145,6 +145,11 @@ def _cmd_validate(args) -> int:
     print(f"roll / pitch PSD peak {psd['roll_hz']:.3f} / {psd['pitch_hz']:.3f} Hz (paper 0.109 / 0.112)")
     trim = r["attitude_psd_peak_trim_start_path_turbulence"]
     print(f"  released in trim, 'path' turbulence only: {trim['roll_hz']:.3f} / {trim['pitch_hz']:.3f} Hz")
+    air = r["attitude_psd_peak_aircraft_turbulence"]
+    print(f"  with the 'aircraft' turbulence model instead: {air['roll_hz']:.3f} / {air['pitch_hz']:.3f} Hz")
+    for level, rms in r["attitude_rms_trim_start"].items():
+        print(f"  {level} turbulence, released in trim: RMS roll / pitch {rms['roll_deg']:.2f} / "
+              f"{rms['pitch_deg']:.2f} deg, descent rate {rms['descent_rate_mps']:.2f} m/s (median of drops)")
     print(f"yaw over a riser transition next to a vented riser {r['yaw_in_transition_deg']:.1f} deg in the "
           f"transition window (paper 15-20), {r['yaw_whole_transition_event_deg']:.1f} deg over the whole event")
     cyc = ", ".join(f"{y:+.1f}" for y in r["yaw_per_transition_of_vent_refill_cycles_deg"])

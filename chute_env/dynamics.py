@@ -3,18 +3,27 @@ Dobrokhodov et al. 2003) in Fossen's form, and the fixed-step RK4 that advances 
 
 Equations (frames in :mod:`chute_env.frames`; nu = [v_b, omega_b] of the body origin O):
 
-    (M_RB + A) nu_dot = tau - C_RB(nu) nu - C_A(nu_r) nu_r + A [dvw_b/dt; 0]
+    (M_RB + A) nu_dot = tau - C_RB(nu) nu - C_A(nu_r) nu_r + A [dvw_b/dt; 0] + [F_FK; z_p x F_FK]
 
 with nu_r = [v_b - v_w_b, omega_b] and v_w_b = R_ub^T w_u (Eq. 20). The fluid terms act on the air-relative
 velocity (Fossen's nu_r), so a steady uniform wind carries the system along without changing its motion
-relative to the air; dvw_b/dt = -omega x v_w_b is the rate of change of a wind that is fixed in {u}.
-In still air this is term by term the paper's Eqs. 4-5 (tested), including the Munk moment
+relative to the air. In still air this is term by term the paper's Eqs. 4-5 (tested), including the Munk moment
 (alpha33 - alpha11) v w that Henn's form lacks (Lester 1962).
 
+The air's own acceleration (docs/model.md, "The air's acceleration"). The air impulse A nu_r changes as the body
+moves through a non-uniform wind: dvw_b/dt = -omega x v_w_b + R_ub^T J p_dot, the rate of the wind along the path
+of O (J = dw_u/dp_u, the gradient of the mean profile and the thermal columns). For a sphere whose slip is along
+the gradient this is the added-mass force on the air's material acceleration plus the shear lift of Auton, Hunt &
+Prud'homme (J. Fluid Mech. 197, 1988; C_L = C_M = 1/2). The pressure gradient that accelerates the undisturbed
+air pushes the volume the canopy encloses, V = m_a / rho (Eq. 14's hemispheroid): F_FK = rho V R_ub^T Dw_u/Dt
+with the material derivative Dw_u/Dt = J w_u, applied at the hemispheroid centroid z_p. In a steady horizontal
+shear Dw_u/Dt = 0 (no horizontal pressure gradient), so F_FK acts only in the thermal columns. The included air's
+weight and static buoyancy are both left out (Eq. 16: the apparent masses do not weigh). The Dryden gusts enter
+nu_r but not J: their first-order forms have no finite rate (white-noise derivative).
+
 Neglected, on purpose: the time derivative of A as rho changes along the descent (dA/dt nu is about
-1e-3 /s x A v, below 0.1 % of the weight); the air's own acceleration R^T dw_u/dt along the path (shear times
-descent rate, gust rates; Froude-Krylov-like); buoyancy of the canopy air; payload aerodynamics
-(assumption 4 of the paper). The tensors do not change with riser state (the paper's assumption).
+1e-3 /s x A v, below 0.1 % of the weight); payload aerodynamics (assumption 4 of the paper). The tensors do not
+change with riser state (the paper's assumption).
 
 tau holds gravity and the component weight moments (Eq. 16; their sum is r_G x m g), the canopy force of
 Eq. 21 and the riser force of Eq. 24 acting at the centre of pressure P_CP = [0, 0, z_p], the canopy moment of
@@ -50,7 +59,7 @@ from chute_env.kernel import ENV_SLICES, NE, NP, NX, SYSTEM_SLICES, EnvVector, S
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.params import SystemParams
 from chute_env.turbulence import dryden_step, dryden_step_path
-from chute_env.wind import mean_wind_at, thermal_vertical_wind
+from chute_env.wind import mean_wind_at, mean_wind_slope_at, thermal_vertical_wind, thermal_vertical_wind_gradient
 
 G_EARTH = 9.80665
 
@@ -76,6 +85,7 @@ P_TAUK, P_DRVK = _S["tau_factor"].start, _S["drive_factor"].start
 P_CN0, P_CDV1, P_CDV2 = (_S[f].start for f in ("cn0", "cd_vented1", "cd_vented2"))
 P_BRA, P_BRF, P_BRP = (_S[f].start for f in ("breathing_amplitude", "breathing_frequency_hz", "breathing_phase_rad"))
 P_CNA, P_TRIM = _S["cn_alpha_per_rad"].start, _S["trim_rad"].start
+P_AIRACC, P_VINC = _S["air_acceleration_on"].start, _S["included_volume_m3"].start
 E_ZGROUND, E_DT, E_ATM, E_SEVERITY = (_E[f].start for f in ("z_ground_msl", "temperature_offset_k", "atmosphere",
                                                              "turbulence_severity"))
 E_WZ0, E_WDZ, E_TSCALE, E_TMODEL = (_E[f].start for f in ("wind_z0_m", "wind_dz_m", "turbulence_scale",
@@ -87,9 +97,11 @@ MAX_SPEED = 300.0  # m/s, |v_b| beyond this is a divergence
 MAX_RATE = 50.0  # rad/s
 
 
-def pack_system(params: SystemParams, *, gravity: bool = True, aerodynamics: bool = True) -> np.ndarray:
+def pack_system(params: SystemParams, *, gravity: bool = True, aerodynamics: bool = True,
+                air_acceleration: bool = True) -> np.ndarray:
     """The kernel's parameter vector for a system (the one place it is filled); apparent masses per unit density
-    (rho = 1 kg/m^3). Effect knobs start neutral."""
+    (rho = 1 kg/m^3). Effect knobs start neutral. ``air_acceleration=False`` drops the forces of the air's own
+    acceleration (the model before they were added, for comparison)."""
     mp = compute_mass_properties(params)
     am = apparent_mass_terms(params.geometry, params.apparent, rho=1.0)
     a, c = params.aero, params.control
@@ -110,6 +122,8 @@ def pack_system(params: SystemParams, *, gravity: bool = True, aerodynamics: boo
     v.trim_rad = 0.2
     v.gravity_mps2 = G_EARTH if gravity else 0.0
     v.aerodynamics_on = 1.0 if aerodynamics else 0.0
+    v.air_acceleration_on = 1.0 if air_acceleration else 0.0
+    v.included_volume_m3 = am["m_a"]  # m_a at rho = 1 kg/m^3 is the hemispheroid's volume (Eq. 14)
     if a.k_cd0 * a.cd0_bar - a.k_cda * a.cd0_bar * a.cd_alpha_drop <= 0.0:
         raise ValueError("aero: k_cd0, k_cda and cd_alpha_drop make C_D(90 deg) <= 0; Eq. 25 needs C_D > 0")
     return sp
@@ -204,10 +218,33 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, t, r, out) -> None:
     m0 = -(q * ht2 - rr * ht1) - (v * prb2 - w * prb1) - (vr * pa2 - wr * pa1)
     m1 = -(rr * ht0 - p * ht2) - (w * prb0 - u * prb2) - (wr * pa0 - ur * pa2)
     m2 = -(p * ht1 - q * ht0) - (u * prb1 - v * prb0) - (ur * pa1 - vr * pa0)
-    # A [dvw_b/dt; 0] with dvw_b/dt = -omega x v_w_b
+    # A [dvw_b/dt; 0] with dvw_b/dt = -omega x v_w_b + R_ub^T dw_u/dt (along the path of O)
     d0 = -(q * vw2 - rr * vw1)
     d1 = -(rr * vw0 - p * vw2)
     d2 = -(p * vw1 - q * vw0)
+    if sp[P_AIRACC] != 0.0:
+        # Gradient J of the mean and thermal air velocity at O (the gust is not differentiable: see docstring)
+        sx, sy = mean_wind_slope_at(x[2], env[E_WZ0], env[E_WDZ], wtab)
+        tx, ty, tz = thermal_vertical_wind_gradient(x[0], x[1], x[2] - env[E_ZGROUND], therm)
+        pd0 = r[0, 0] * u + r[0, 1] * v + r[0, 2] * w
+        pd1 = r[1, 0] * u + r[1, 1] * v + r[1, 2] * w
+        pd2 = r[2, 0] * u + r[2, 1] * v + r[2, 2] * w
+        # along the path, J p_dot (the rate the Kirchhoff impulse A nu_r sees) ...
+        ap0, ap1, ap2 = sx * pd2, sy * pd2, tx * pd0 + ty * pd1 + tz * pd2
+        d0 += r[0, 0] * ap0 + r[1, 0] * ap1 + r[2, 0] * ap2
+        d1 += r[0, 1] * ap0 + r[1, 1] * ap1 + r[2, 1] * ap2
+        d2 += r[0, 2] * ap0 + r[1, 2] * ap1 + r[2, 2] * ap2
+        # ... and the air's material acceleration J w_u, whose pressure gradient pushes the enclosed volume
+        # (Froude-Krylov) at its centroid z_p (Table A3)
+        am0, am1, am2 = sx * wu2, sy * wu2, tx * wu0 + ty * wu1 + tz * wu2
+        fk = rho * sp[P_VINC]
+        fk0 = fk * (r[0, 0] * am0 + r[1, 0] * am1 + r[2, 0] * am2)
+        fk1 = fk * (r[0, 1] * am0 + r[1, 1] * am1 + r[2, 1] * am2)
+        f0 += fk0
+        f1 += fk1
+        f2 += fk * (r[0, 2] * am0 + r[1, 2] * am1 + r[2, 2] * am2)
+        m0 += -sp[P_ZCP] * fk1
+        m1 += sp[P_ZCP] * fk0
     f0 += a11 * d0
     f1 += a11 * d1
     f2 += a33 * d2

@@ -46,6 +46,8 @@ SYSTEM_FIELDS: tuple[tuple[str, int, str], ...] = (
     ("transition_time_s", 1, "PMA full vent/fill time tau (s)"),
     ("gravity_mps2", 1, "g (m/s^2), 0 to switch gravity off"),
     ("aerodynamics_on", 1, "1 with aerodynamic forces, 0 without"),
+    ("air_acceleration_on", 1, "1 with the forces of the air's own acceleration, 0 without"),
+    ("included_volume_m3", 1, "air volume the canopy encloses, the hemispheroid of Eq. 14 (m^3)"),
     # Effect knobs (chute_env.effects); their neutral values leave the paper's model unchanged.
     ("tau_factor", 4, "transition-time factor of riser k (1)"),
     ("drive_factor", 4, "drive factor of riser k (1)"),

@@ -113,9 +113,9 @@ class TurbulenceConfig(_Frozen):
     severity: Literal["none", "light", "moderate", "severe"] = "light"
     intensity_scale: float = Field(1.0, ge=0.0, le=5.0, description="factor on the MIL-spec Dryden sigmas "
                                    "(e.g. 0.3 for the calm morning air of a test campaign)")
-    model: Literal["aircraft", "path"] = Field("aircraft", description="how the field is oriented and crossed "
-                                               "(chute_env.turbulence): the specification's aircraft form, or along "
-                                               "the canopy's air-relative path with eddy decay")
+    model: Literal["aircraft", "path"] = Field("path", description="how the field is oriented and crossed "
+                                               "(chute_env.turbulence): along the canopy's air-relative path with "
+                                               "eddy decay, or the specification's aircraft form")
 
 
 class SimConfig(_Frozen):

@@ -53,13 +53,14 @@ class DropSetup:
     atmosphere: str = "isa"
     turbulence: str = "none"
     turbulence_scale: float = 1.0  # factor on the Dryden intensities of the severity
-    turbulence_model: str = "aircraft"  # chute_env.turbulence: "aircraft" or "path"
+    turbulence_model: str = "path"  # chute_env.turbulence: "path" or "aircraft"
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
     thermals: np.ndarray | None = None  # (K, 4): x_c (m E), y_c (m N), radius (m), w_peak (m/s, up > 0)
     effects: tuple = ()  # ((Effect, values), ...) from chute_env.effects; applied when the drop starts
     t0_s: float = 0.0  # clock at the start (s): a replay of a log segment keeps the log's time
     gravity: bool = True
     aerodynamics: bool = True
+    air_acceleration: bool = True
 
     def __post_init__(self) -> None:
         if self.atmosphere not in ATMOSPHERE_MODELS:
@@ -214,9 +215,10 @@ class Simulator:
         for i, s in zip(indices, setups, strict=True):
             for effect, values in s.effects:
                 s = effect.modify_setup(s, values)
-            key = (s.system, s.gravity, s.aerodynamics)
+            key = (s.system, s.gravity, s.aerodynamics, s.air_acceleration)
             if key not in self._packed:
-                self._packed[key] = (dyn.pack_system(s.system, gravity=s.gravity, aerodynamics=s.aerodynamics),
+                self._packed[key] = (dyn.pack_system(s.system, gravity=s.gravity, aerodynamics=s.aerodynamics,
+                                                     air_acceleration=s.air_acceleration),
                                      compute_mass_properties(s.system).components[3].z_m)
             self.SP[i], self.z_payload[i] = self._packed[key]
             for effect, values in s.effects:

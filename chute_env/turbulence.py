@@ -20,20 +20,20 @@ pre-drawn normals come from the caller's ``numpy.random.Generator`` (5 per step:
 
 Two ways to orient and advect the field (``TurbulenceConfig.model``):
 
-``aircraft`` (the default so far): the specification as written for an aircraft in horizontal flight. u along the
+``aircraft`` (kept for comparison): the specification as written for an aircraft in horizontal flight. u along the
 local mean wind's horizontal direction (north when calm), v horizontal and 90 deg to the left of u, w up; the
 field is crossed at the airspeed.
 
-``path``: the field a canopy actually crosses. A canopy drifts with the air, so its path through the field is its
-air-relative velocity, nearly vertical at the descent rate. By Taylor's hypothesis along that path, the component
-along the path gets the longitudinal (first-order) form and the two across it the transverse (second-order) forms;
-each axis takes the specification's intensity and scale of the physical components it is made of (weights the
-squares of its ENU direction cosines: for a vertical path, sigma_w and L_w along it, sigma_u, L_u across). A slow
-body sees the eddies change in time as much as it crosses them, so the frozen field also decays: eddies live about
-one turnover time T = L / sigma (the Lagrangian integral time of the energy-containing eddies is of that order: the
-Lagrangian length scale is the integral time times the rms velocity; Tennekes & Lumley, A First Course in
-Turbulence, 1972), which multiplies the spatial correlation by exp(-t / T); the filters then run at the crossing
-rate (V + sigma) / L instead of V / L -- exact for the longitudinal form, the closest Dryden form for the
+``path`` (the default): the field a canopy actually crosses. A canopy drifts with the air, so its path through the
+field is its air-relative velocity, nearly vertical at the descent rate. By Taylor's hypothesis along that path,
+the component along the path gets the longitudinal (first-order) form and the two across it the transverse (second-
+order) forms; each axis takes the specification's intensity and scale of the physical components it is made of
+(weights the squares of its ENU direction cosines: for a vertical path, sigma_w and L_w along it, sigma_u, L_u
+across). A slow body sees the eddies change in time as much as it crosses them, so the frozen field also decays:
+eddies live about one turnover time T = L / sigma (the Lagrangian integral time of the energy-containing eddies is
+of that order: the Lagrangian length scale is the integral time times the rms velocity; Tennekes & Lumley, A First
+Course in Turbulence, 1972), which multiplies the spatial correlation by exp(-t / T); the filters then run at the
+crossing rate (V + sigma) / L instead of V / L -- exact for the longitudinal form, the closest Dryden form for the
 transverse ones (a documented approximation). The transverse axes are east/north made orthogonal to the path, not
 tied to its small horizontal component, which turns with every pendulum swing. This is a rebuilt model (no flight
 spectrum of a canopy's gusts in the sources), chosen for its stated properties, tested.

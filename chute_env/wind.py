@@ -113,3 +113,31 @@ def thermal_vertical_wind(x_u: float, y_u: float, h_agl: float, thermals: np.nda
             dx, dy = x_u - thermals[k, 0], y_u - thermals[k, 1]
             w += thermals[k, 3] * math.exp(-(dx * dx + dy * dy) / (thermals[k, 2] * thermals[k, 2]))
     return w * min(1.0, max(0.0, h_agl / THERMAL_TAPER_M))
+
+
+@njit(cache=True, inline="always")
+def mean_wind_slope_at(z_msl: float, z0: float, dz: float, table: np.ndarray) -> tuple[float, float]:
+    """d(w_x, w_y)/dz (1/s) of :func:`mean_wind_at`: the slope of the table segment at z_msl, 0 outside it."""
+    n = table.shape[0]
+    s = (z_msl - z0) / dz
+    if s < 0.0 or s >= n - 1:
+        return 0.0, 0.0
+    i = int(s)
+    return (table[i + 1, 0] - table[i, 0]) / dz, (table[i + 1, 1] - table[i, 1]) / dz
+
+
+@njit(cache=True)
+def thermal_vertical_wind_gradient(x_u: float, y_u: float, h_agl: float,
+                                   thermals: np.ndarray) -> tuple[float, float, float]:
+    """The gradient (d/dx, d/dy, d/dz, 1/s) of :func:`thermal_vertical_wind` at (x_u, y_u, h_agl)."""
+    taper = min(1.0, max(0.0, h_agl / THERMAL_TAPER_M))
+    gx, gy, w = 0.0, 0.0, 0.0
+    for k in range(thermals.shape[0]):
+        if thermals[k, 3] != 0.0:
+            dx, dy, r2 = x_u - thermals[k, 0], y_u - thermals[k, 1], thermals[k, 2] * thermals[k, 2]
+            wk = thermals[k, 3] * math.exp(-(dx * dx + dy * dy) / r2)
+            w += wk
+            gx += -2.0 * dx / r2 * wk
+            gy += -2.0 * dy / r2 * wk
+    gz = w / THERMAL_TAPER_M if 0.0 < h_agl < THERMAL_TAPER_M else 0.0
+    return gx * taper, gy * taper, gz

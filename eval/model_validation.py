@@ -41,24 +41,44 @@ def descent_rates(system: SystemParams) -> dict:
             "ratio_rho_pred": math.sqrt(density(100.0) / density(2600.0))}
 
 
-def attitude_psd_peaks(n_drops: int = 16, disturbance_deg: float = 3.0, *, model: str = "aircraft",
+def _uncontrolled(n_drops: int, disturbance_deg: float, model: str, severity: str) -> list[dict]:
+    """Trajectories of ``n_drops`` uncontrolled default drops (seeds 0..n-1) released at ``disturbance_deg`` of roll
+    and pitch in turbulence of ``severity`` with the turbulence ``model`` (chute_env.turbulence)."""
+    scen = load_scenario("default", {"release": {"roll_deg": disturbance_deg, "pitch_deg": disturbance_deg},
+                                     "turbulence": {"model": model, "severity": severity}})
+    sim = run_scenario(scen, make_controller("none"), list(range(n_drops)))
+    return [sim.trajectory(i) for i in range(n_drops)]
+
+
+def attitude_psd_peaks(n_drops: int = 16, disturbance_deg: float = 3.0, *, model: str = "path",
                        severity: str = "light") -> dict:
     """Peak frequency (Hz) of the Monte Carlo mean Welch spectrum of roll and pitch, uncontrolled default drops
     released at ``disturbance_deg`` of roll and pitch (0: exactly in trim, so the motion is turbulence-driven),
     in turbulence of ``severity`` with the turbulence ``model`` (chute_env.turbulence)."""
-    scen = load_scenario("default", {"release": {"roll_deg": disturbance_deg, "pitch_deg": disturbance_deg},
-                                     "turbulence": {"model": model, "severity": severity}})
-    sim = run_scenario(scen, make_controller("none"), list(range(n_drops)))
+    trajectories = _uncontrolled(n_drops, disturbance_deg, model, severity)
     out = {}
     for channel in ("roll", "pitch"):
         spectra = []
-        for i in range(n_drops):
-            tr = sim.trajectory(i)
+        for tr in trajectories:
             fs = 1.0 / (tr["t"][2] - tr["t"][1])
             f, p = welch(tr[channel], fs=fs, nperseg=1024, nfft=8192, detrend="linear")
             spectra.append(p)
         out[f"{channel}_hz"] = float(f[np.argmax(np.mean(spectra, axis=0))])
     return out
+
+
+def attitude_rms(n_drops: int = 16, *, model: str = "path", severity: str = "light") -> dict:
+    """Median over uncontrolled drops released in trim of the RMS roll and pitch (deg) and of the RMS deviation of
+    the descent rate from its linear trend (m/s), over the part of the drop more than 30 s after release."""
+    roll, pitch, vz = [], [], []
+    for tr in _uncontrolled(n_drops, 0.0, model, severity):
+        m = tr["t"] > tr["t"][0] + 30.0
+        roll.append(math.degrees(np.sqrt(np.mean(tr["roll"][m] ** 2))))
+        pitch.append(math.degrees(np.sqrt(np.mean(tr["pitch"][m] ** 2))))
+        v = tr["vz"][m]
+        vz.append(float(np.std(v - np.polyval(np.polyfit(tr["t"][m], v, 1), tr["t"][m]))))
+    return {"roll_deg": float(np.median(roll)), "pitch_deg": float(np.median(pitch)),
+            "descent_rate_mps": float(np.median(vz))}
 
 
 def yaw_in_transition(system: SystemParams) -> float:
@@ -109,6 +129,9 @@ def validation_report(n_drops: int = 16) -> dict:
         "descent": descent_rates(system) | {"expected_sea_level_mps": [8.0, 9.0]},
         "attitude_psd_peak": attitude_psd_peaks(n_drops) | {"paper_roll_hz": 0.109, "paper_pitch_hz": 0.112},
         "attitude_psd_peak_trim_start_path_turbulence": attitude_psd_peaks(n_drops, 0.0, model="path"),
+        "attitude_psd_peak_aircraft_turbulence": attitude_psd_peaks(n_drops, model="aircraft"),
+        "attitude_rms_trim_start": {level: attitude_rms(n_drops, severity=level)
+                                    for level in ("light", "moderate", "severe")},
         "yaw_in_transition_deg": yaw_in_transition(system),
         "yaw_whole_transition_event_deg": yaw_over_transition(system)["whole_event_deg"],
         "yaw_per_transition_of_vent_refill_cycles_deg": yaw_of_cycles(system),

@@ -25,6 +25,7 @@ def fly(setups, actions=0, until=None, physics_dt=0.05, decision_dt=1.0, record=
 
 
 def kernel_inputs(setup):
-    sp = dyn.pack_system(setup.system, gravity=setup.gravity, aerodynamics=setup.aerodynamics)
+    sp = dyn.pack_system(setup.system, gravity=setup.gravity, aerodynamics=setup.aerodynamics,
+                         air_acceleration=setup.air_acceleration)
     env, wtab = pack_environment(setup)
     return sp, env, wtab

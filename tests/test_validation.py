@@ -67,3 +67,14 @@ def test_path_turbulence_drives_the_pendulum_from_trim():
     peaks = attitude_psd_peaks(16, 0.0, model="path")
     assert peaks["roll_hz"] == pytest.approx(0.109, rel=0.10)
     assert peaks["pitch_hz"] == pytest.approx(0.112, rel=0.10)
+
+
+def test_attitude_and_descent_rate_rms_grow_with_the_turbulence_level():
+    """Released in trim, only turbulence moves the system: every RMS grows from light to moderate to severe, and in
+    light turbulence the swing stays a few degrees (the paper's flight plots show a few degrees; no RMS is printed)."""
+    from chute_env.eval.model_validation import attitude_rms
+
+    rms = [attitude_rms(8, severity=level) for level in ("light", "moderate", "severe")]
+    for key in ("roll_deg", "pitch_deg", "descent_rate_mps"):
+        assert rms[0][key] < rms[1][key] < rms[2][key], key
+    assert 0.5 < rms[0]["roll_deg"] < 5.0

@@ -56,14 +56,15 @@ def initial_setup(flight: Flight, effects) -> DropSetup:
     """The replay's DropSetup: smoothed measured state at the flight's first grid time, sonde wind, no gusts."""
     mp = compute_mass_properties(flight.system)
     z_pl = mp.components[3].z_m
-    roll, pitch, yaw = flight.euler[0]
+    roll, pitch, yaw = flight.euler[0]  # the log's yaw is unwrapped: many turns deep after a spin
     r = r_ub_batch(euler_to_quat(roll, pitch, yaw)[None])[0]
     omega = np.nan_to_num(flight.rates_b[0])
     pos_o = flight.pos_u[0] - r[:, 2] * z_pl
     vel_o = flight.vel_u[0] - r @ np.cross(omega, [0.0, 0.0, z_pl])
     return DropSetup(
         system=flight.system, wind=flight.sonde, release_u=pos_o,
-        z_ground_msl=flight.z_ground_msl, heading_rad=float(yaw), roll_rad=float(roll), pitch_rad=float(pitch),
+        z_ground_msl=flight.z_ground_msl, heading_rad=math.remainder(float(yaw), 2.0 * math.pi),
+        roll_rad=float(roll), pitch_rad=float(pitch),
         velocity_u=vel_o, omega_b=omega, temperature_offset_k=flight.temperature_offset_k,
         atmosphere=flight.atmosphere, turbulence="none", effects=tuple(effects), t0_s=float(flight.t[0]),
     )
