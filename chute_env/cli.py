@@ -247,6 +247,37 @@ def _cmd_synth_drop(args) -> int:
     return 0
 
 
+def _lat_lon(text: str) -> tuple[float, float]:
+    try:
+        lat, lon = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"--target {text!r}: expected LAT,LON in degrees (e.g. 35.1234,-117.5678)") from None
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 360.0):
+        raise ValueError(f"--target {text!r}: latitude in [-90, 90], longitude in [-180, 360] degrees")
+    return lat, lon
+
+
+def _cmd_import_log(args) -> int:
+    from chute_env.droplog import DROP_LOG_FOLDER
+    from chute_env.fileio import check_output_folder
+    from chute_env.importers import import_log
+    from chute_env.importers.maps import load_import_map
+
+    target = _lat_lon(args.target) if args.target else None
+    import_map = load_import_map(Path(args.map)) if args.map else None
+    check_output_folder(args.out, **DROP_LOG_FOLDER)
+    meta = import_log(Path(args.file), args.format, Path(args.out), target_latlon=target,
+                      drop_zone_elevation_m=args.drop_zone_elevation, release_time_s=args.release_time,
+                      sonde_path=Path(args.sonde) if args.sonde else None, import_map=import_map,
+                      allow_truncated=args.allow_truncated)
+    imp = meta["import"]
+    print(json.dumps({"out": args.out, "format": imp["format"], "release_log_time_s": imp["release_log_time_s"],
+                      "touchdown_log_time_s": imp["touchdown_log_time_s"], "release_rule": imp["release_rule"],
+                      "drop_zone_elevation_m": meta["drop_zone_elevation_m"], "origin": imp["origin"],
+                      "assumptions": imp["assumptions"]}, indent=2))
+    return 0
+
+
 def _cmd_effects(args) -> int:
     from chute_env.effects import EFFECTS, load_effect_module
 
@@ -353,6 +384,20 @@ def build_parser() -> argparse.ArgumentParser:
     y.add_argument("--effect-module", action="append", default=[], help="import path of a module of user effects")
     y.add_argument("--out", required=True, help="drop-log folder (truth.json is written beside the log files)")
     y.set_defaults(func=_cmd_synth_drop)
+
+    g = add("import-log", help="a flight-controller, GPS-logger or CSV file (and a sounding) as a measured drop log")
+    g.add_argument("file", help="the logger file")
+    g.add_argument("--format", required=True, choices=["ulog", "dataflash", "flysight", "csv"])
+    g.add_argument("--target", metavar="LAT,LON", help="the target (x, y origin); default: the touchdown point")
+    g.add_argument("--drop-zone-elevation", type=float_in(-500.0, 9000.0), metavar="M",
+                   help="ground elevation (m MSL); default: the GPS altitude after touchdown")
+    g.add_argument("--release-time", type=float_in(0.0, 1e7), metavar="S",
+                   help="full inflation on the logger clock (s); default: detected from the descent")
+    g.add_argument("--sonde", help="a sounding: NCAR EOL dropsonde file or Wyoming text radiosonde")
+    g.add_argument("--map", help="import map YAML: actuator outputs -> risers; columns of a generic CSV")
+    g.add_argument("--allow-truncated", action="store_true", help="read what is complete of a cut binary log")
+    g.add_argument("--out", required=True, help="drop-log folder to write (replaced whole)")
+    g.set_defaults(func=_cmd_import_log)
 
     f = add("effects", help="the effect library (names, parameters, bounds, units)")
     f.add_argument("--json", action="store_true")

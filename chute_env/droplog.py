@@ -29,6 +29,7 @@ TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "ya
                       "l1", "l2", "l3", "l4", "action")
 OPTIONAL_COLUMNS = ("wx", "wy", "wz")  # true wind at the system (simulated logs only), m/s ENU
 WIND_COLUMNS = ("z", "wx", "wy")
+WIND_OPTIONAL_COLUMNS = ("pressure_pa", "temperature_k", "rh")  # a sounding's thermodynamics, where it has them
 # Plausible ranges per column; a value outside is an error naming file, line and column.
 COLUMN_RANGES = {
     "t": (0.0, 1e5), "x": (-1e6, 1e6), "y": (-1e6, 1e6), "z": (-1000.0, 30000.0),
@@ -37,6 +38,7 @@ COLUMN_RANGES = {
     "yaw": (-math.pi - 1e-6, math.pi + 1e-6), "p": (-50.0, 50.0), "q": (-50.0, 50.0), "r": (-50.0, 50.0),
     "l1": (-0.01, 1.01), "l2": (-0.01, 1.01), "l3": (-0.01, 1.01), "l4": (-0.01, 1.01), "action": (0, 8),
     "wx": (-100.0, 100.0), "wy": (-100.0, 100.0), "wz": (-100.0, 100.0),
+    "pressure_pa": (100.0, 120000.0), "temperature_k": (150.0, 350.0), "rh": (0.0, 1.05),
 }
 
 
@@ -86,7 +88,8 @@ def drop_log_texts(trajectory: dict, wind: dict, meta: dict) -> dict[str, str]:
         if c not in trajectory:
             raise DropLogError(f"write_drop_log: trajectory lacks required column {c!r}")
     names = list(TRAJECTORY_COLUMNS) + [c for c in OPTIONAL_COLUMNS if c in trajectory]
-    for file, cols, keys in (("trajectory.csv", trajectory, names), ("wind.csv", wind, WIND_COLUMNS)):
+    wind_names = list(WIND_COLUMNS) + [c for c in WIND_OPTIONAL_COLUMNS if c in wind]
+    for file, cols, keys in (("trajectory.csv", trajectory, names), ("wind.csv", wind, wind_names)):
         for c in keys:
             v = np.asarray(cols[c], dtype=float)
             lo, hi = COLUMN_RANGES[c]
@@ -98,7 +101,7 @@ def drop_log_texts(trajectory: dict, wind: dict, meta: dict) -> dict[str, str]:
     check_meta(json.loads(meta_text), "write_drop_log: meta.json")  # what a reader of the file will see
     return {
         "trajectory.csv": _csv_text(trajectory, names),
-        "wind.csv": _csv_text(wind, WIND_COLUMNS),
+        "wind.csv": _csv_text(wind, wind_names),
         "meta.json": meta_text,
     }
 
@@ -203,7 +206,7 @@ def read_drop_log(folder: Path) -> DropLog:
     traj_path, wind_path, meta_path = folder / "trajectory.csv", folder / "wind.csv", folder / "meta.json"
     traj = _read_csv(traj_path, ("t",), TRAJECTORY_COLUMNS + OPTIONAL_COLUMNS)
     _check_increasing(traj_path, "t", traj["t"])
-    wind = _read_csv(wind_path, WIND_COLUMNS, WIND_COLUMNS)
+    wind = _read_csv(wind_path, WIND_COLUMNS, WIND_COLUMNS + WIND_OPTIONAL_COLUMNS)
     _check_increasing(wind_path, "z", wind["z"])
     if not meta_path.is_file():
         raise DropLogError(f"{meta_path}: missing file")

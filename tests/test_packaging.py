@@ -64,6 +64,7 @@ def test_wheel_works_from_an_empty_folder(wheel_site, tmp_path):
     code = ("import json, gymnasium as gym, chute_env\n"
             "from chute_env.agents import make_controller\n"
             "from chute_env.scenario import available_scenarios\n"
+            "import chute_env.importers.ulog, chute_env.importers.dataflash, chute_env.importers.textlogs\n"
             f"ids = {sorted(LEVELS)!r}\n"
             "for i in ids:\n"
             "    e = gym.make(i); e.reset(seed=0); e.step(0)\n"
@@ -81,6 +82,15 @@ def test_wheel_works_from_an_empty_folder(wheel_site, tmp_path):
     r = _run(cli + ["eval", "--suite", "smoke", "--drops", "2", "--out", "res", "--quiet"], cwd=cwd, env=env)
     assert r.returncode == 0, r.stderr[-3000:]
     assert len(json.loads((cwd / "res" / "results.json").read_text())["results"]) == 9
+
+
+def test_every_package_folder_is_declared():
+    """A sub-package missing from pyproject's list works from a checkout and is silently absent from a wheel."""
+    tomllib = pytest.importorskip("tomllib")  # Python 3.11+
+    declared = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "chute_env").rglob("__init__.py")
+             if "__pycache__" not in p.parts}
+    assert found <= declared
 
 
 def test_user_configs_come_only_from_an_explicit_path(tmp_path, monkeypatch):
