@@ -247,13 +247,13 @@ def _cmd_synth_drop(args) -> int:
     return 0
 
 
-def _lat_lon(text: str) -> tuple[float, float]:
+def _lat_lon(text: str, option: str = "--target") -> tuple[float, float]:
     try:
         lat, lon = (float(v) for v in text.split(","))
     except ValueError:
-        raise ValueError(f"--target {text!r}: expected LAT,LON in degrees (e.g. 35.1234,-117.5678)") from None
+        raise ValueError(f"{option} {text!r}: expected LAT,LON in degrees (e.g. 35.1234,-117.5678)") from None
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 360.0):
-        raise ValueError(f"--target {text!r}: latitude in [-90, 90], longitude in [-180, 360] degrees")
+        raise ValueError(f"{option} {text!r}: latitude in [-90, 90], longitude in [-180, 360] degrees")
     return lat, lon
 
 
@@ -275,6 +275,50 @@ def _cmd_import_log(args) -> int:
                       "touchdown_log_time_s": imp["touchdown_log_time_s"], "release_rule": imp["release_rule"],
                       "drop_zone_elevation_m": meta["drop_zone_elevation_m"], "origin": imp["origin"],
                       "assumptions": imp["assumptions"]}, indent=2))
+    return 0
+
+
+def _unix_time(text: str) -> float:
+    from datetime import datetime, timezone
+
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    try:
+        t = datetime.fromisoformat(text.replace("Z", "+00:00"))
+    except ValueError:
+        raise ValueError(f"--time {text!r}: expected an ISO-8601 time (2026-12-16T12:00Z) or Unix seconds") from None
+    return (t if t.tzinfo else t.replace(tzinfo=timezone.utc)).timestamp()
+
+
+def _cmd_forecast(args) -> int:
+    import yaml
+
+    from chute_env.fileio import atomic_write
+    from chute_env.importers.forecast import forecast_error, forecast_scenario, read_forecast
+    from chute_env.importers.sondes import read_sonde
+    from chute_env.scenario import Scenario, load_scenario
+
+    lat, lon = _lat_lon(args.at, "--at")
+    out = Path(args.out)
+    if out.suffix not in (".yaml", ".yml"):
+        raise ValueError(f"--out {args.out}: the scenario file must end in .yaml")
+    fc = read_forecast(Path(args.file), lat, lon, None if args.time is None else _unix_time(args.time))
+    error = None
+    if args.sonde:
+        sonde, _ = read_sonde(Path(args.sonde))
+        error = forecast_error(fc, sonde)
+    scen = forecast_scenario(load_scenario(args.scenario), fc, name=out.stem,
+                             description=f"wind and temperature from {Path(args.file).name} at {lat:g}, {lon:g}"
+                             + (f", {args.time}" if args.time else ""), drop_zone_elevation_m=args.drop_zone_elevation,
+                             error=error)
+    text = yaml.safe_dump(scen.model_dump(mode="json"), sort_keys=False)
+    if Scenario.model_validate(yaml.safe_load(text)) != scen:  # a writer never writes what its reader would read
+        raise RuntimeError(f"{out}: the scenario does not survive its YAML round trip")  # otherwise
+    atomic_write(out, text)
+    print(json.dumps({"out": str(out), "levels": len(scen.wind.z_agl_m), "temperature_offset_k":
+                      scen.atmosphere.temperature_offset_k, "forecast_error": error}, indent=2))
     return 0
 
 
@@ -398,6 +442,18 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--allow-truncated", action="store_true", help="read what is complete of a cut binary log")
     g.add_argument("--out", required=True, help="drop-log folder to write (replaced whole)")
     g.set_defaults(func=_cmd_import_log)
+
+    w = add("forecast", help="a scenario whose wind and temperature come from a GRIB2/netCDF forecast (extra "
+            "[weather]); with --sonde, its forecast error from the difference to a sounding")
+    w.add_argument("file", help="GRIB2 (.grib2) or netCDF (.nc) forecast on pressure levels")
+    w.add_argument("--at", required=True, metavar="LAT,LON", help="the drop zone")
+    w.add_argument("--time", help="valid time (ISO-8601 UTC or Unix s); needed when the file has several")
+    w.add_argument("--scenario", default="default", help="the scenario to start from (default: default)")
+    w.add_argument("--drop-zone-elevation", type=float_in(-500.0, 5000.0), metavar="M",
+                   help="ground elevation (m MSL; default: the scenario's)")
+    w.add_argument("--sonde", help="a sounding of the same place and time: sets the scenario's forecast error")
+    w.add_argument("--out", required=True, help="scenario YAML to write")
+    w.set_defaults(func=_cmd_forecast)
 
     f = add("effects", help="the effect library (names, parameters, bounds, units)")
     f.add_argument("--json", action="store_true")
