@@ -20,6 +20,7 @@ nav:
   - Training: training.md
   - Rerun: rerun.md
   - System identification: sysid.md
+  - Real data in: import.md
   - Extending: extending.md
   - Security and errors: security.md
   - API reference: api.md
