@@ -67,6 +67,10 @@ def initial_setup(flight: Flight, effects) -> DropSetup:
         roll_rad=float(roll), pitch_rad=float(pitch),
         velocity_u=vel_o, omega_b=omega, temperature_offset_k=flight.temperature_offset_k,
         atmosphere=flight.atmosphere, turbulence="none", effects=tuple(effects), t0_s=float(flight.t[0]),
+        # A sonde's profile is measured level by level with its own noise: differentiating it along the path
+        # (the air-acceleration forces) adds forcing the flight never had, 0.1 m/s and metres on a test campaign,
+        # while the true term moves a drop by centimetres to a few metres (docs/model.md). Replays leave it out.
+        air_acceleration=False,
     )
 
 
