@@ -147,6 +147,8 @@ def _cmd_validate(args) -> int:
     print(f"  released in trim, 'path' turbulence only: {trim['roll_hz']:.3f} / {trim['pitch_hz']:.3f} Hz")
     air = r["attitude_psd_peak_aircraft_turbulence"]
     print(f"  with the 'aircraft' turbulence model instead: {air['roll_hz']:.3f} / {air['pitch_hz']:.3f} Hz")
+    yaw = ", ".join(f"{f:.3f}" for f in r["yaw_psd_local_peaks_hz"])
+    print(f"  heading spectrum, strongest local maxima 0.05-1 Hz: {yaw} Hz (paper 0.12, 0.22, 0.406)")
     for level, rms in r["attitude_rms_trim_start"].items():
         print(f"  {level} turbulence, released in trim: RMS roll / pitch {rms['roll_deg']:.2f} / "
               f"{rms['pitch_deg']:.2f} deg, descent rate {rms['descent_rate_mps']:.2f} m/s (median of drops)")

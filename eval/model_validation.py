@@ -67,6 +67,21 @@ def attitude_psd_peaks(n_drops: int = 16, disturbance_deg: float = 3.0, *, model
     return out
 
 
+def yaw_psd_peaks(n_drops: int = 16, *, model: str = "path", severity: str = "light", count: int = 3) -> list[float]:
+    """The ``count`` strongest local maxima (Hz, 0.05-1 Hz) of the Monte Carlo mean Welch spectrum of the
+    (unwrapped, linearly detrended) heading of uncontrolled drops released in trim; Table 3 lists 0.12, 0.22 and
+    0.406 Hz for the real drop."""
+    spectra = []
+    for tr in _uncontrolled(n_drops, 0.0, model, severity):
+        fs = 1.0 / (tr["t"][2] - tr["t"][1])
+        f, p = welch(np.unwrap(tr["yaw"]), fs=fs, nperseg=1024, nfft=8192, detrend="linear")
+        spectra.append(p)
+    mean = np.mean(spectra, axis=0)
+    band = (f >= 0.05) & (f <= 1.0)
+    peaks = [i for i in np.flatnonzero(band)[1:-1] if mean[i] > mean[i - 1] and mean[i] >= mean[i + 1]]
+    return sorted(float(f[i]) for i in sorted(peaks, key=lambda i: -mean[i])[:count])
+
+
 def attitude_rms(n_drops: int = 16, *, model: str = "path", severity: str = "light") -> dict:
     """Median over uncontrolled drops released in trim of the RMS roll and pitch (deg) and of the RMS deviation of
     the descent rate from its linear trend (m/s), over the part of the drop more than 30 s after release."""
@@ -130,6 +145,7 @@ def validation_report(n_drops: int = 16) -> dict:
         "attitude_psd_peak": attitude_psd_peaks(n_drops) | {"paper_roll_hz": 0.109, "paper_pitch_hz": 0.112},
         "attitude_psd_peak_trim_start_path_turbulence": attitude_psd_peaks(n_drops, 0.0, model="path"),
         "attitude_psd_peak_aircraft_turbulence": attitude_psd_peaks(n_drops, model="aircraft"),
+        "yaw_psd_local_peaks_hz": yaw_psd_peaks(n_drops),
         "attitude_rms_trim_start": {level: attitude_rms(n_drops, severity=level)
                                     for level in ("light", "moderate", "severe")},
         "yaw_in_transition_deg": yaw_in_transition(system),
