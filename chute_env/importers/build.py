@@ -175,6 +175,59 @@ def _window(s, t0: float, t_end: float):
     return s.t[m] - t0, {c: np.asarray(v, dtype=float)[m] for c, v in s.columns.items()}, m
 
 
+def _drop_zone_elevation(raw: RawLog, t_touchdown: float, given: float | None, assumptions: list[str]) -> float:
+    if given is not None:
+        return given
+    alt = np.asarray(raw.gps.columns["alt_msl_m"], dtype=float)
+    after = raw.gps.t > t_touchdown
+    if after.sum() < GROUND_FIXES:
+        raise LogImportError(f"{raw.path}: GPS: {int(after.sum())} fixes after touchdown (t = {t_touchdown:.1f} s); "
+                             f"give --drop-zone-elevation M (need {GROUND_FIXES} on the ground to measure it)")
+    z = float(np.median(alt[after]))
+    assumptions.append(f"drop-zone elevation {z:.1f} m MSL: median GPS altitude after touchdown")
+    return z
+
+
+def _gps_enu(raw: RawLog, t0: float, t_end: float, z_ground: float, target_latlon, assumptions: list[str]):
+    """(times since release, ENU columns, origin (lat, lon)) of the GPS fixes of the drop."""
+    tg, g, m = _window(raw.gps, t0, t_end)
+    if target_latlon is None:
+        origin = (float(g["lat_deg"][-1]), float(g["lon_deg"][-1]))
+        assumptions.append("no target given: x, y are metres from the touchdown point, target_m = [0, 0]")
+    else:
+        origin = target_latlon
+    h = np.full(int(m.sum()), z_ground)  # east/north of each fix's foot on the drop zone's level
+    e, n, _ = pymap3d.geodetic2enu(g["lat_deg"], g["lon_deg"], h, origin[0], origin[1], z_ground)
+    cols = {"x": np.asarray(e), "y": np.asarray(n), "z": g["alt_msl_m"]}
+    if "vd" in g:
+        cols |= {"vx": g["ve"], "vy": g["vn"], "vz": -g["vd"]}
+    else:
+        assumptions.append("the log has no GPS velocity; vx, vy, vz are left empty")
+    return tg, cols, origin
+
+
+def _sensor_series(raw: RawLog, t0: float, t_end: float, actuator_map: dict | None, transition_time_s: float,
+                   assumptions: list[str]) -> list:
+    """The attitude, rate and riser-telemetry samples of the drop, as (times since release, columns)."""
+    series = []
+    if raw.attitude is not None:
+        ta, a, _ = _window(raw.attitude, t0, t_end)
+        series.append((ta, {"roll": a["roll"], "pitch": a["pitch"], "yaw": np.angle(np.exp(1j * a["yaw"]))}))
+    if raw.rates is not None:
+        tr, r, _ = _window(raw.rates, t0, t_end)
+        series.append((tr, {c: r[c] for c in ("p", "q", "r")}))
+    if actuator_map is None:
+        assumptions.append("no actuator map: no riser telemetry; action 0 (uncontrolled) at release")
+        return series + [(np.array([0.0]), {"action": np.array([0.0])})]
+    lb = riser_lengths(raw, actuator_map)
+    mt = (raw.actuators.t >= t0) & (raw.actuators.t < t_end)
+    t = raw.actuators.t[mt]
+    series.append((t - t0, {**{f"l{k + 1}": lb[mt, k] for k in range(4)},
+                            "action": action_from_lengths(t, lb[mt], transition_time_s)}))
+    assumptions.append("action reconstructed from the riser telemetry (onset of each transition)")
+    return series
+
+
 def build_drop_log(raw: RawLog, *, target_latlon: tuple[float, float] | None = None,
                    drop_zone_elevation_m: float | None = None, release_time_s: float | None = None,
                    sonde: dict | None = None, sonde_meta: dict | None = None,
@@ -186,49 +239,11 @@ def build_drop_log(raw: RawLog, *, target_latlon: tuple[float, float] | None = N
         "the GPS antenna is at the container's centroid",
         "z is the logger's altitude above MSL; x, y by pymap3d.geodetic2enu (WGS-84) at the drop zone's elevation"]
     ev = detect_release(raw, release_time_s)
-    t0, t1, t_end = ev["release_log_time_s"], ev["touchdown_log_time_s"], ev.pop("end_log_time_s")
-    g = raw.gps
-    lat, lon, alt = (np.asarray(g.columns[c], dtype=float) for c in ("lat_deg", "lon_deg", "alt_msl_m"))
-    after = g.t > t1
-    if drop_zone_elevation_m is None:
-        if after.sum() < GROUND_FIXES:
-            raise LogImportError(f"{raw.path}: GPS: {int(after.sum())} fixes after touchdown (t = {t1:.1f} s); "
-                                 f"give --drop-zone-elevation M (need {GROUND_FIXES} on the ground to measure it)")
-        drop_zone_elevation_m = float(np.median(alt[after]))
-        assumptions.append(f"drop-zone elevation {drop_zone_elevation_m:.1f} m MSL: median GPS altitude after "
-                           "touchdown")
-    tg, gcols, m = _window(g, t0, t_end)
-    if target_latlon is None:
-        origin = (float(lat[m][-1]), float(lon[m][-1]))
-        assumptions.append("no target given: x, y are metres from the touchdown point, target_m = [0, 0]")
-    else:
-        origin = target_latlon
-    h = np.full(int(m.sum()), drop_zone_elevation_m)  # east/north of each fix's foot on the drop zone's level
-    e, n, _ = pymap3d.geodetic2enu(lat[m], lon[m], h, origin[0], origin[1], drop_zone_elevation_m)
-    gps_cols = {"x": np.asarray(e), "y": np.asarray(n), "z": alt[m]}
-    if "vd" in gcols:
-        gps_cols |= {"vx": gcols["ve"], "vy": gcols["vn"], "vz": -gcols["vd"]}
-    else:
-        assumptions.append("the log has no GPS velocity; vx, vy, vz are left empty")
-    series = [(tg, gps_cols)]
-    if raw.attitude is not None:
-        ta, acols, _ = _window(raw.attitude, t0, t_end)
-        series.append((ta, {"roll": acols["roll"], "pitch": acols["pitch"],
-                            "yaw": np.angle(np.exp(1j * acols["yaw"]))}))
-    if raw.rates is not None:
-        tr_, rcols, _ = _window(raw.rates, t0, t_end)
-        series.append((tr_, {c: rcols[c] for c in ("p", "q", "r")}))
-    if actuator_map is not None:
-        lb = riser_lengths(raw, actuator_map)
-        mt = (raw.actuators.t >= t0) & (raw.actuators.t < t_end)
-        series.append((raw.actuators.t[mt] - t0, {**{f"l{k + 1}": lb[mt, k] for k in range(4)},
-                                                  "action": action_from_lengths(
-                                                      raw.actuators.t[mt], lb[mt], system.control.transition_time_s)}))
-        assumptions.append("action reconstructed from the riser telemetry (onset of each transition)")
-    else:
-        assumptions.append("no actuator map: no riser telemetry; action 0 (uncontrolled) at release")
-        series.append((np.array([0.0]), {"action": np.array([0.0])}))
-    traj = _merge(series)
+    t0, t_end = ev["release_log_time_s"], ev.pop("end_log_time_s")
+    z_ground = _drop_zone_elevation(raw, ev["touchdown_log_time_s"], drop_zone_elevation_m, assumptions)
+    tg, gps_cols, origin = _gps_enu(raw, t0, t_end, z_ground, target_latlon, assumptions)
+    traj = _merge([(tg, gps_cols)] + _sensor_series(raw, t0, t_end, actuator_map, system.control.transition_time_s,
+                                                    assumptions))
     if sonde is None:
         have_v = np.isfinite(traj["vx"])
         sonde = wind_from_drift(traj["z"][have_v], traj["vx"][have_v], traj["vy"][have_v])
@@ -237,13 +252,10 @@ def build_drop_log(raw: RawLog, *, target_latlon: tuple[float, float] | None = N
                                  "velocity; give --sonde FILE")
         assumptions.append("no sounding: wind.csv is the mean GPS drift per 100 m of altitude (canopy drive and "
                            "swing included)")
-    temperature_offset = 0.0
-    if sonde_meta and "temperature_offset_k" in sonde_meta:
-        temperature_offset = sonde_meta["temperature_offset_k"]
     meta = {
         "kind": "measured", "source": "chute import-log", "chute_env_version": __version__,
-        "drop_zone_elevation_m": drop_zone_elevation_m, "target_m": [0.0, 0.0],
-        "atmosphere": {"model": "isa", "temperature_offset_k": temperature_offset},
+        "drop_zone_elevation_m": z_ground, "target_m": [0.0, 0.0],
+        "atmosphere": {"model": "isa", "temperature_offset_k": (sonde_meta or {}).get("temperature_offset_k", 0.0)},
         "system": system.model_dump(),
         "release_full_inflation": True,
         "import": {
