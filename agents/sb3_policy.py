@@ -27,6 +27,7 @@ import numpy as np
 
 import chute_env
 from chute_env.agents.base import Controller, register
+from chute_env.fileio import sha256_of  # noqa: F401  (re-exported: the checksum of manifests and pins)
 
 POLICIES_DIR = Path(chute_env.__file__).resolve().parent / "policies"
 SHIPPED_POLICY_DIR = POLICIES_DIR / "landing"
@@ -38,14 +39,6 @@ TRUST_HINT = ("pass trust=True in Python or --trust on the command line (chute s
 
 class UntrustedFileError(PermissionError):
     """A policy file would be unpickled without a trusted checksum or an explicit trust decision."""
-
-
-def sha256_of(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 @functools.lru_cache(maxsize=1)

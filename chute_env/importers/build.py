@@ -23,7 +23,6 @@ pair; any other set leaves the cell empty). Every assumption made goes into ``me
 
 from __future__ import annotations
 
-import hashlib
 import math
 from pathlib import Path
 
@@ -34,6 +33,7 @@ from scipy.ndimage import median_filter
 from chute_env import __version__
 from chute_env.actuators import pressure_from_relative_length
 from chute_env.droplog import TRAJECTORY_COLUMNS, write_drop_log
+from chute_env.fileio import sha256_of
 from chute_env.importers.records import LogImportError, RawLog, check_raw_log
 from chute_env.params import SystemParams
 
@@ -259,7 +259,7 @@ def build_drop_log(raw: RawLog, *, target_latlon: tuple[float, float] | None = N
         "system": system.model_dump(),
         "release_full_inflation": True,
         "import": {
-            "file": raw.path.name, "format": raw.format, "sha256": _sha256(raw.path),
+            "file": raw.path.name, "format": raw.format, "sha256": sha256_of(raw.path),
             "origin_lat_lon_deg": list(origin), "origin": "target" if target_latlon else "touchdown",
             **ev, "release_utc_s": None if raw.utc_at_clock_zero_s is None else raw.utc_at_clock_zero_s + t0,
             "sonde": sonde_meta, "actuator_map": actuator_map,
@@ -267,14 +267,6 @@ def build_drop_log(raw: RawLog, *, target_latlon: tuple[float, float] | None = N
         },
     }
     return traj, sonde, meta
-
-
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def import_to_folder(raw: RawLog, out: Path, **kwargs) -> dict:

@@ -8,6 +8,7 @@ field.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -40,6 +41,17 @@ class RawLog:
     actuators: Series | None = None
     utc_at_clock_zero_s: float | None = None  # Unix time (s) at logger time 0, when the log carries GPS time
     notes: list[str] = field(default_factory=list)  # assumptions made while reading, recorded in meta.json
+
+
+def text_number(path: Path, line: int, name: str, text: str) -> float:
+    """A number from a text log's cell; an error naming the file, line and field otherwise."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise LogImportError(f"{path}: line {line}, field {name!r}: {text[:40]!r} is not a number") from None
+    if not math.isfinite(v):
+        raise LogImportError(f"{path}: line {line}, field {name!r}: {text!r} is not finite")
+    return v
 
 
 GPS_RANGES = {"lat_deg": (-90.0, 90.0), "lon_deg": (-180.0, 360.0), "alt_msl_m": (-1000.0, 30000.0),

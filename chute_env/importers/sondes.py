@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from chute_env.importers.records import LogImportError
+from chute_env.importers.records import LogImportError, text_number
 
 KT = 0.514444
 EOL_NAMES = ("Press", "Temp", "Dewpt", "RH", "Uwind", "Vwind", "Wspd", "Dir", "dZ", "GeoPoAlt", "Lon", "Lat",
@@ -39,15 +39,6 @@ def _lines(path: Path) -> list[str]:
     except FileNotFoundError:
         raise LogImportError(f"--sonde {path}: no such file") from None
 
-
-def _number(path: Path, line: int, name: str, text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise LogImportError(f"{path}: line {line}, field {name!r}: {text!r} is not a number") from None
-    if not math.isfinite(v):
-        raise LogImportError(f"{path}: line {line}, field {name!r}: {text!r} is not finite")
-    return v
 
 
 def read_eol(path: Path) -> dict[str, np.ndarray]:
@@ -68,7 +59,7 @@ def read_eol(path: Path) -> dict[str, np.ndarray]:
             continue
         if len(cells) != 4 + len(EOL_NAMES):
             raise LogImportError(f"{path}: line {k}: {len(cells)} fields, expected {4 + len(EOL_NAMES)} (truncated?)")
-        rows.append([_number(path, k, n, c) for n, c in zip(EOL_NAMES, cells[4:], strict=True)])
+        rows.append([text_number(path, k, n, c) for n, c in zip(EOL_NAMES, cells[4:], strict=True)])
     if not rows:
         raise LogImportError(f"{path}: no data rows after the column header")
     a = np.array(rows)
@@ -94,7 +85,7 @@ def read_uwyo(path: Path) -> dict[str, np.ndarray]:
                 break  # the station information block follows the table
             continue
         cells = [ln[7 * j:7 * j + 7].strip() for j in range(len(UWYO_NAMES))]
-        rows.append([_number(path, k, n, c) if c else math.nan for n, c in zip(UWYO_NAMES, cells, strict=True)])
+        rows.append([text_number(path, k, n, c) if c else math.nan for n, c in zip(UWYO_NAMES, cells, strict=True)])
     if not rows:
         raise LogImportError(f"{path}: no data rows after the column header")
     a = np.array(rows)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from chute_env.importers.records import LogImportError, RawLog, Series
+from chute_env.importers.records import LogImportError, RawLog, Series, text_number
 
 FLYSIGHT_FIELDS = ("time", "lat", "lon", "hMSL", "velN", "velE", "velD")
 
@@ -27,15 +27,6 @@ def _iso_to_unix(path: Path, line: int, text: str) -> float:
         raise LogImportError(f"{path}: line {line}, field 'time': {text[:40]!r} is not an ISO-8601 time "
                              "(expected e.g. 2024-05-04T15:40:12.20Z)") from None
 
-
-def _number(path: Path, line: int, name: str, text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise LogImportError(f"{path}: line {line}, field {name!r}: {text[:40]!r} is not a number") from None
-    if not math.isfinite(v):
-        raise LogImportError(f"{path}: line {line}, field {name!r}: {text!r} is not finite")
-    return v
 
 
 def _read_text(path: Path) -> list[str]:
@@ -67,13 +58,13 @@ def read_flysight(path: Path) -> RawLog:
         if len(cells) < len(cols):
             raise LogImportError(f"{path}: line {line}: {len(cells)} fields, the header has {len(cols)} "
                                  "(truncated?)")
-        if "gpsFix" in idx and cells[idx["gpsFix"]].strip() and _number(path, line, "gpsFix",
+        if "gpsFix" in idx and cells[idx["gpsFix"]].strip() and text_number(path, line, "gpsFix",
                                                                           cells[idx["gpsFix"]]) < 3:
             dropped += 1
             continue
         t.append(_iso_to_unix(path, line, cells[idx["time"]]))
         for f in vals:
-            vals[f].append(_number(path, line, f, cells[idx[f]]))
+            vals[f].append(text_number(path, line, f, cells[idx[f]]))
     if not t:
         raise LogImportError(f"{path}: no GPS fixes (rows with a 3-D fix)")
     t = np.array(t)
@@ -104,7 +95,7 @@ def _csv_cells(path: Path, reader, header: list[str], wanted: dict[str, str], is
                                          "required on every row")
                 data[field].append(math.nan)
             else:
-                data[field].append(_number(path, line, wanted[field], cell))
+                data[field].append(text_number(path, line, wanted[field], cell))
     return data
 
 
