@@ -140,15 +140,40 @@ def test_bad_files_are_refused_naming_file_and_expectation_and_nothing_is_writte
     csv_lines[50], csv_lines[51] = csv_lines[51], csv_lines[50]
     (tmp_path / "back.csv").write_text("\n".join(csv_lines) + "\n")
     (tmp_path / "track.csv").write_text("time,lat,lon,height\n2026-01-01T00:00:00Z,1,2,3\n")
+    tr = log.trajectory
+    g, lat, lon = lf.geodetic(log, 150.0)
+    ft = 1.8e9 + tr["t"][g]
+    args = (lat, lon, tr["z"][g], tr["vy"][g], tr["vx"][g], -tr["vz"][g])
+    lf.write_flysight(tmp_path / "fs_ok.csv", ft, *args)
+    fs = (tmp_path / "fs_ok.csv").read_text()
+    (tmp_path / "fs_cut.csv").write_text(fs[: len(fs) // 2 + 7])
+    ft_back = ft.copy()
+    ft_back[40] = ft_back[38]
+    lf.write_flysight(tmp_path / "fs_back.csv", ft_back, *args)
+    lf.write_flysight(tmp_path / "fs_updown.csv", ft, *args[:5], tr["vz"][g])  # velD written with the wrong sign
+    lf.write_dataflash(tmp_path / "nogps.bin", {"ATT": lf.DF_FORMATS["ATT"]},
+                       [("ATT", (1000 * k, 0, 1.0, 0, 2.0, 0, 90.0, 0, 0, 0)) for k in range(30)])
+    us = np.arange(30) * 250_000
+    us[10] = us[8]
+    fields = [("uint64_t", "timestamp"), ("double", "latitude_deg"), ("double", "longitude_deg"),
+              ("double", "altitude_msl_m")]
+    lf.write_ulog(tmp_path / "back.ulg", {"vehicle_gps_position": (
+        fields, np.column_stack([us, np.full(30, 35.0), np.full(30, -117.0), 1600.0 - 8 * np.arange(30)]))})
     cases = [("cut.ulg", "ulog", "truncated"), ("text.ulg", "ulog", "not a ULog file"), ("nogps.ulg", "ulog", "no GPS"),
+             ("back.ulg", "ulog", "not strictly increasing"),
              ("cut.bin", "dataflash", "truncated"), ("log.ulg", "dataflash", "not a DataFlash log"),
-             ("back.csv", "csv", "does not increase"), ("track.csv", "flysight", "not a FlySight track")]
+             ("nogps.bin", "dataflash", "no GPS"),
+             ("back.csv", "csv", "does not increase"), ("track.csv", "csv", "are not in the header"),
+             ("track.csv", "flysight", "not a FlySight track"), ("fs_cut.csv", "flysight", "truncated"),
+             ("fs_back.csv", "flysight", "not strictly increasing"),
+             ("fs_updown.csv", "flysight", "sign, units or frame")]
     for name, fmt, words in cases:
         src = tmp_path / name if (tmp_path / name).exists() else d / name
-        out = tmp_path / f"out_{name}"
+        out = tmp_path / f"out_{name}_{fmt}"
         imap = ImportMap.model_validate(lf.CSV_MAP) if fmt == "csv" else None
         with pytest.raises(LogImportError, match=words) as err:
-            import_log(src, fmt, out, drop_zone_elevation_m=150.0, import_map=imap)
+            import_log(src, fmt, out, drop_zone_elevation_m=150.0, import_map=imap, release_time_s=(
+                None if fmt != "flysight" else 0.0))
         assert name in str(err.value)
         assert not out.exists()
 

@@ -41,6 +41,7 @@ DESCENT_MIN_MPS = 2.0
 STEADY_BAND = 0.30
 STEADY_HOLD_S = 5.0
 GROUND_FIXES = 5
+VZ_AGREEMENT_MPS = 1.0
 SPAN_TOLERANCE = 0.05
 WIND_BIN_M = 100.0
 RAMP_BAND = (0.15, 0.85)  # pressures of a transition's ramp, clear of the plateaus and their noise
@@ -228,6 +229,23 @@ def _sensor_series(raw: RawLog, t0: float, t_end: float, actuator_map: dict | No
     return series
 
 
+def check_vertical_velocity(raw: RawLog) -> None:
+    """The logged vertical velocity against the altitude track's rate where the altitude changes faster than
+    2 m/s: a sign or unit slip (down-positive read as up, feet, cm/s) shows as a mean difference of m/s."""
+    g = raw.gps
+    if "vd" not in g.columns or len(g.t) < 10:
+        return
+    rate = median_filter(np.gradient(np.asarray(g.columns["alt_msl_m"], dtype=float), g.t), size=5, mode="nearest")
+    moving = np.abs(rate) > DESCENT_MIN_MPS
+    if moving.sum() < 10:
+        return
+    diff = float(np.mean(-np.asarray(g.columns["vd"])[moving] - rate[moving]))
+    if abs(diff) > VZ_AGREEMENT_MPS:
+        raise LogImportError(f"{raw.path}: GPS vertical velocity differs from the rate of the altitude track by "
+                             f"{diff:+.2f} m/s on average; expected them to agree within {VZ_AGREEMENT_MPS} m/s "
+                             "(the velocity's sign, units or frame?)")
+
+
 def build_drop_log(raw: RawLog, *, target_latlon: tuple[float, float] | None = None,
                    drop_zone_elevation_m: float | None = None, release_time_s: float | None = None,
                    sonde: dict | None = None, sonde_meta: dict | None = None,
@@ -238,6 +256,7 @@ def build_drop_log(raw: RawLog, *, target_latlon: tuple[float, float] | None = N
     assumptions = list(raw.notes) + [
         "the GPS antenna is at the container's centroid",
         "z is the logger's altitude above MSL; x, y by pymap3d.geodetic2enu (WGS-84) at the drop zone's elevation"]
+    check_vertical_velocity(raw)
     ev = detect_release(raw, release_time_s)
     t0, t_end = ev["release_log_time_s"], ev.pop("end_log_time_s")
     z_ground = _drop_zone_elevation(raw, ev["touchdown_log_time_s"], drop_zone_elevation_m, assumptions)
