@@ -21,6 +21,7 @@ nav:
   - Rerun: rerun.md
   - System identification: sysid.md
   - Real data in: import.md
+  - Scale-out: scale-out.md
   - Extending: extending.md
   - Security and errors: security.md
   - API reference: api.md

@@ -21,8 +21,10 @@ from chute_env.cli_options import (
     SEED,
     Parser,
     controller_options,
+    executor_options,
     float_in,
     int_at_least,
+    make_cli_executor,
     trust_options,
 )
 from chute_env.fileio import Terminated
@@ -161,15 +163,18 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_eval(args) -> int:
-    from chute_env.eval.benchmark import load_suite, run_suite, with_drops
+    from chute_env.eval.benchmark import RESULT_FOLDER, load_suite, run_suite, with_drops
+    from chute_env.fileio import check_output_folder  # before a Ray instance is started for nothing
 
     suite = load_suite(args.suite)
     if args.drops is not None:
         suite = with_drops(suite, args.drops)
     if args.rrd and Path(args.rrd).resolve().parent == Path(args.out).resolve():
         raise ValueError(f"--rrd {args.rrd}: give a path outside --out {args.out} (that folder is replaced whole)")
-    result = run_suite(suite, Path(args.out), quiet=args.quiet, rrd=Path(args.rrd) if args.rrd else None,
-                       trust=args.trust, pinned_sha256=args.trust_sha256)
+    check_output_folder(args.out, **RESULT_FOLDER)
+    with make_cli_executor(args) as executor:
+        result = run_suite(suite, Path(args.out), quiet=args.quiet, rrd=Path(args.rrd) if args.rrd else None,
+                           trust=args.trust, pinned_sha256=args.trust_sha256, executor=executor, chunk=args.chunk)
     print((Path(args.out) / "results.md").read_text())
     print(f"wrote {args.out}/results.json, results.csv, results.md, landing.png "
           f"({len(result['results'])} rows)")
@@ -419,6 +424,7 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--quiet", action="store_true", help="no progress on stderr")
     e.add_argument("--rrd", help="also log every drop and the touchdown dispersion to this Rerun file")
     trust_options(e, "sb3 controllers of the suite")
+    executor_options(e)
     e.set_defaults(func=_cmd_eval)
 
     y = add("synth-drop", help="a measured-like drop log (sensors, dropsonde, optional hidden effects)")

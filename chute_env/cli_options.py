@@ -62,3 +62,28 @@ def controller_options(sub: argparse.ArgumentParser, default: str) -> None:
     sub.add_argument("--controller-arg", action="append", default=[], metavar="KEY=VALUE",
                      help="a constructor argument of the controller (repeatable), e.g. replan_s=10, path=policy/")
     trust_options(sub, "the controller")
+
+
+def executor_options(sub: argparse.ArgumentParser) -> None:
+    """--ray / --processes / --address / --chunk: where a sweep's chunks run (chute_env.executor)."""
+    g = sub.add_mutually_exclusive_group()
+    g.add_argument("--ray", action="store_true", help="run the chunks as Ray tasks (extra [ray]); a private local "
+                   "instance unless --address is given")
+    g.add_argument("--processes", type=int_at_least(1), metavar="N", help="run the chunks in N local processes")
+    sub.add_argument("--address", help="with --ray: an existing Ray cluster (HOST:PORT or auto)")
+    sub.add_argument("--workers", type=int_at_least(1), metavar="N",
+                     help="with --ray and no --address: CPUs of the local instance (default: all)")
+    sub.add_argument("--chunk", type=int_at_least(1), metavar="N", help="drops per task (default: the batch size)")
+
+
+def make_cli_executor(args):
+    """The executor the options of :func:`executor_options` ask for."""
+    from chute_env.executor import make_executor
+
+    if args.address and not args.ray:
+        raise ValueError("--address: only with --ray")
+    if args.ray:
+        return make_executor("ray", address=args.address, workers=args.workers)
+    if args.processes:
+        return make_executor("processes", workers=args.processes)
+    return make_executor("serial")

@@ -26,6 +26,7 @@ from chute_env.agents import make_controller
 from chute_env.agents.base import check_controller_kwargs, trusted_kwargs
 from chute_env.envs.core import LandingCore
 from chute_env.eval.statistics import ANCHORS, cep_interval, sign_test
+from chute_env.executor import SerialExecutor, chunks
 from chute_env.fileio import check_output_folder, replace_folder, write_file
 from chute_env.params import NAME_PATTERN, ConfigError, _Frozen, read_yaml, validate_model
 from chute_env.scenario import available_scenarios, load_scenario
@@ -153,11 +154,12 @@ RESULT_FOLDER = {"marker": "results.json", "what": "a benchmark result folder"} 
 
 
 def run_suite(suite: Suite, out: Path, *, quiet: bool = False, rrd: Path | None = None, trust: bool = False,
-              pinned_sha256=()) -> dict:
+              pinned_sha256=(), executor=None, chunk: int | None = None) -> dict:
     """Run the suite and write the four outputs as the folder ``out`` (built beside it and swapped in whole, so an
     interrupted run leaves an earlier result folder as it was); with ``rrd`` also log every drop (2 Hz) to Rerun,
     each under ``eval/<level>/<controller>/seed_<n>``, with the touchdowns of each pair under ``.../touchdowns``.
-    ``trust`` / ``pinned_sha256``: passed to the controllers that load policy files."""
+    ``trust`` / ``pinned_sha256``: passed to the controllers that load policy files. ``executor`` / ``chunk``: where
+    and in what pieces the drops fly (:func:`_fly_suite`); the result is the same for every choice."""
     out = check_output_folder(out, **RESULT_FOLDER)
     for level in suite.levels:
         load_scenario(level)
@@ -168,7 +170,7 @@ def run_suite(suite: Suite, out: Path, *, quiet: bool = False, rrd: Path | None 
     else:
         recording = contextlib.nullcontext()
     with recording as rec_file:
-        rows, points, misses = _fly_suite(suite, quiet, rec_file, trust, tuple(pinned_sha256))
+        rows, points, misses = _fly_suite(suite, quiet, rec_file, trust, tuple(pinned_sha256), executor, chunk)
         compare_rows(rows, misses)
         result = {"suite": suite.model_dump(), "results": rows}
         buf = io.StringIO()
@@ -183,37 +185,68 @@ def run_suite(suite: Suite, out: Path, *, quiet: bool = False, rrd: Path | None 
     return result
 
 
-def _fly_suite(suite: Suite, quiet: bool, rec_file, trust: bool = False, pinned=()):
+def fly_chunk(job: tuple) -> tuple[dict, float]:
+    """One task of a suite: ``fly_test_set`` on one chunk of seeds of one (level, controller) pair, and its wall
+    time (s). A module-level function, so local processes and Ray workers import it by name."""
+    level, entry, seeds, batch_size, log_rate_hz, trust, pinned = job
+    t0 = time.perf_counter()
+    res = fly_test_set(level, entry, seeds, batch_size, log_rate_hz=log_rate_hz, trust=trust, pinned_sha256=pinned)
+    return res, time.perf_counter() - t0
+
+
+def _merge_chunks(parts: list[dict]) -> dict:
+    """The chunks' results of one pair joined in seed order (arrays concatenated, logged drops listed)."""
+    out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0] if k != "drops"}
+    if "drops" in parts[0]:
+        out["drops"] = [d for p in parts for d in p["drops"]]
+    return out
+
+
+def _fly_suite(suite: Suite, quiet: bool, rec_file, trust: bool = False, pinned=(), executor=None,
+               chunk: int | None = None):
     """Every (level, controller) pair: result rows, touchdown points and per-drop misses (both keyed by (level,
-    label)); drops logged to rec_file if given."""
+    label)); drops logged to rec_file if given. The pairs' seeds are cut into chunks of ``chunk`` drops (a
+    multiple of the suite's batch size, so each chunk flies the very batches the serial run flies) and mapped over
+    ``executor`` (:mod:`chute_env.executor`; default serial)."""
     from chute_env.rerun_log import PALETTE, log_drop, log_touchdowns
 
+    chunk = chunk or suite.batch_size
+    if chunk % suite.batch_size:
+        raise ValueError(f"--chunk {chunk}: must be a multiple of the suite's batch_size {suite.batch_size} (a chunk "
+                         "flies whole batches, so the result does not depend on the chunking)")
+    seeds = list(range(suite.seed, suite.seed + suite.drops))
+    pairs = [(level, entry) for level in suite.levels for entry in suite.controllers]
+    jobs, owner = [], []
+    for p, (level, entry) in enumerate(pairs):
+        for part in chunks(seeds, chunk):
+            jobs.append((level, entry, part, suite.batch_size, 2.0 if rec_file is not None else None, trust, pinned))
+            owner.append(p)
+
+    def progress(done, total):
+        if not quiet:
+            print(f"\r  {done}/{total} tasks of {chunk} drops", end="", file=sys.stderr, flush=True)
+
+    outputs = (executor or SerialExecutor()).map(fly_chunk, jobs, progress)
+    if not quiet:
+        print(file=sys.stderr)
     rows, points, misses = [], {}, {}
-    for level in suite.levels:
-        seeds = list(range(suite.seed, suite.seed + suite.drops))
-        for entry in suite.controllers:
-            label = entry.label or entry.name
-            t0 = time.perf_counter()
-
-            def progress(k, level=level, label=label, total=suite.drops):
-                if not quiet:
-                    print(f"\r  {level:>14} {label:>10}: {k}/{total} drops", end="", file=sys.stderr, flush=True)
-
-            res = fly_test_set(level, entry, seeds, suite.batch_size, progress,
-                               log_rate_hz=2.0 if rec_file is not None else None, trust=trust, pinned_sha256=pinned)
-            row = {"scenario": level, "controller": label} | metrics(res) | {"wall_s": time.perf_counter() - t0}
-            rows.append(row)
-            points[(level, label)] = res["touchdown_point"]
-            misses[(level, label)] = res["miss"]
-            if rec_file is not None:
-                color = PALETTE[len(points) % len(PALETTE)]
-                for d in res.pop("drops"):
-                    log_drop(rec_file.rec, d["columns"], z_ground=d["z_ground"], system=d["system"],
-                             prefix=f"eval/{level}/{label}/seed_{d['seed']}", color=color, wind_profile=d["wind"],
-                             miss_m=d["miss"])
-                log_touchdowns(rec_file.rec, f"eval/{level}/{label}/touchdowns", res["touchdown_point"], color)
-            if not quiet:
-                print(f"  CEP50 {row['cep50_m']:.1f} m", file=sys.stderr)
+    for p, (level, entry) in enumerate(pairs):
+        label = entry.label or entry.name
+        mine = [o for o, k in zip(outputs, owner, strict=True) if k == p]
+        res = _merge_chunks([r for r, _ in mine])
+        row = {"scenario": level, "controller": label} | metrics(res) | {"wall_s": sum(w for _, w in mine)}
+        rows.append(row)
+        points[(level, label)] = res["touchdown_point"]
+        misses[(level, label)] = res["miss"]
+        if rec_file is not None:
+            color = PALETTE[len(points) % len(PALETTE)]
+            for d in res.pop("drops"):
+                log_drop(rec_file.rec, d["columns"], z_ground=d["z_ground"], system=d["system"],
+                         prefix=f"eval/{level}/{label}/seed_{d['seed']}", color=color, wind_profile=d["wind"],
+                         miss_m=d["miss"])
+            log_touchdowns(rec_file.rec, f"eval/{level}/{label}/touchdowns", res["touchdown_point"], color)
+        if not quiet:
+            print(f"  {level:>14} {label:>10}: CEP50 {row['cep50_m']:.1f} m", file=sys.stderr)
     return rows, points, misses
 
 

@@ -1,0 +1,72 @@
+"""Sweeps on every executor (chute_env.executor): the same rows serial, in local processes and as local Ray tasks;
+a Ray worker killed mid-chunk is retried with the same result; clear errors for what cannot work."""
+
+import json
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+from chute_env.cli import main
+from chute_env.eval.benchmark import Suite, run_suite
+from chute_env.executor import ExecutorError, make_executor
+
+SUITE = Suite(levels=["landing_calm", "landing"], controllers=[{"name": "none"}, {"name": "heuristic"},
+                                                              {"name": "random"}], drops=8, seed=30000, batch_size=2)
+
+
+def _rows(result):
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in result["results"]]
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    return run_suite(SUITE, tmp_path_factory.mktemp("serial") / "res", quiet=True)
+
+
+def test_processes_and_chunking_give_the_serial_rows(serial, tmp_path):
+    with make_executor("processes", workers=2) as ex:
+        par = run_suite(SUITE, tmp_path / "res", quiet=True, executor=ex, chunk=4)
+    assert _rows(par) == _rows(serial)
+    with pytest.raises(ValueError, match="multiple of the suite's batch_size 2"):
+        run_suite(SUITE, tmp_path / "res2", quiet=True, chunk=3)
+    assert not (tmp_path / "res2").exists()
+
+
+def test_ray_is_optional_and_says_which_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if not installed
+    with pytest.raises(ExecutorError, match=r"pip install 'chute-env\[ray\]'"):
+        make_executor("ray")
+    assert main(["eval", "--suite", "smoke", "--ray", "--out", "unused"]) == 2
+
+
+def test_local_ray_gives_the_serial_rows_and_survives_a_killed_worker(serial, tmp_path, capsys, monkeypatch):
+    ray = pytest.importorskip("ray")
+    monkeypatch.setenv("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+    monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False,
+             object_store_memory=200 * 1024**2,
+             runtime_env={"py_modules": [str(Path(__file__).parent)],
+                          "env_vars": {"CHUTE_TEST_DIE_ONCE": str(tmp_path / "died")}})
+    try:
+        with make_executor("ray") as ex:  # attaches to the instance above
+            par = run_suite(SUITE, tmp_path / "res", quiet=True, executor=ex, chunk=2)
+            assert _rows(par) == _rows(serial)
+            from tests.raytasks import die_once_then_fly
+
+            jobs = [("landing", SUITE.controllers[1], [30000 + k], 1, None, False, ()) for k in range(3)]
+            first = ex.map(die_once_then_fly, jobs)
+        assert (tmp_path / "died").exists()  # one worker really died and the task ran again
+        from chute_env.eval.benchmark import fly_chunk
+
+        assert [r["miss"] for r, _ in first] == [fly_chunk(j)[0]["miss"] for j in jobs]
+        (tmp_path / "suite.yaml").write_text(json.dumps(SUITE.model_dump()))
+        rc = main(["eval", "--suite", str(tmp_path / "suite.yaml"), "--ray", "--chunk", "4", "--quiet",
+                   "--out", str(tmp_path / "cli")])
+        assert rc == 0
+        assert _rows(json.loads((tmp_path / "cli" / "results.json").read_text())) == _rows(serial)
+    finally:
+        ray.shutdown()
+    os.environ.pop("CHUTE_TEST_DIE_ONCE", None)
+    capsys.readouterr()
