@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -107,28 +108,39 @@ def summarize(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def study_task(job: tuple) -> dict:
+    """One campaign as a task for any executor (chute_env.executor): its own work folder, the user effect module
+    loaded in the worker that runs it."""
+    case, seed = job
+    if case.startswith("user:") and USER_MODULE.is_file():
+        load_effect_module(str(USER_MODULE))
+    with tempfile.TemporaryDirectory() as tmp:
+        return run_case(case, seed, Path(tmp), load_scenario("sysid"))
+
+
 def main(argv=None) -> int:
+    from chute_env.cli_options import executor_options, make_cli_executor
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--first-seed", type=int, default=1000)
     ap.add_argument("--cases", default=",".join(["none", *DRAWS, "rigging_yaw_bias+breathing",
                                                  "user:sluggish_yaw"]))
     ap.add_argument("--out", required=True)
+    executor_options(ap)
     args = ap.parse_args(argv)
-    if USER_MODULE.is_file():
-        load_effect_module(str(USER_MODULE))
-    scenario = load_scenario("sysid")
-    rows = []
+    jobs = [(case, args.first_seed + k) for case in args.cases.split(",") for k in range(args.seeds)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory() as tmp:
-        for case in args.cases.split(","):
-            for k in range(args.seeds):
-                row = run_case(case, args.first_seed + k, Path(tmp), scenario)
-                rows.append(row)
-                print(json.dumps({k2: row[k2] for k2 in ("case", "seed", "claimed", "named", "unexplained")}),
-                      flush=True)
-                atomic_write(out / "study.json", json.dumps(rows, indent=2) + "\n")
+
+    def progress(done, total):
+        print(f"{done}/{total} campaigns", file=sys.stderr, flush=True)
+
+    with make_cli_executor(args) as executor:
+        rows = executor.map(study_task, jobs, progress)
+    for row in rows:
+        print(json.dumps({k: row[k] for k in ("case", "seed", "claimed", "named", "unexplained")}))
+    atomic_write(out / "study.json", json.dumps(rows, indent=2) + "\n")
     atomic_write(out / "study.md", summarize(rows))
     print(summarize(rows))
     return 0

@@ -70,3 +70,16 @@ def test_local_ray_gives_the_serial_rows_and_survives_a_killed_worker(serial, tm
         ray.shutdown()
     os.environ.pop("CHUTE_TEST_DIE_ONCE", None)
     capsys.readouterr()
+
+
+@pytest.mark.slow
+def test_sysid_study_campaigns_are_the_same_in_worker_processes():
+    """The study's task (one campaign: synth-drops, then chute sysid) gives the same row in a worker process."""
+    from chute_env.eval.sysid_study import study_task
+
+    jobs = [("breathing", 1000)]
+    with make_executor("processes", workers=1) as ex:
+        par = ex.map(study_task, jobs)
+    ser = [study_task(j) for j in jobs]
+    strip = [{k: v for k, v in r.items() if k != "wall_s"} for r in (par[0], ser[0])]
+    assert strip[0] == strip[1]
