@@ -181,6 +181,29 @@ def _cmd_eval(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from chute_env.eval.benchmark import ControllerEntry
+    from chute_env.eval.sweep import SWEEP_FOLDER, parse_param, run_sweep
+    from chute_env.fileio import check_output_folder
+    from chute_env.params import parse_overrides
+
+    entry = ControllerEntry(name=args.controller, kwargs=parse_overrides(args.controller_arg))
+    params = [parse_param(p) for p in args.param]
+    check_output_folder(args.out, **SWEEP_FOLDER)
+
+    def progress(done, total):
+        if not args.quiet:
+            print(f"\r  {done}/{total} tasks", end="" if done < total else "\n", file=sys.stderr, flush=True)
+
+    with make_cli_executor(args) as executor:
+        result = run_sweep(args.scenario, entry, params, drops=args.drops, seed=args.seed, out=Path(args.out),
+                           batch_size=args.batch_size, chunk=args.chunk, executor=executor, trust=args.trust,
+                           pinned_sha256=args.trust_sha256, progress=progress)
+    print((Path(args.out) / "sweep.md").read_text())
+    print(f"wrote {args.out}/sweep.json, sweep.csv, sweep.md, sweep.png ({len(result['cells'])} cells)")
+    return 0
+
+
 def _cmd_replay(args) -> int:
     from chute_env.droplog import read_drop_log
     from chute_env.rerun_log import PALETTE, RrdFile, log_drop_log, open_in_viewer
@@ -426,6 +449,19 @@ def build_parser() -> argparse.ArgumentParser:
     trust_options(e, "sb3 controllers of the suite")
     executor_options(e)
     e.set_defaults(func=_cmd_eval)
+
+    sw = add("sweep", help="Monte Carlo over scenario fields: CEP and dispersion per grid cell, a table and a plot")
+    sw.add_argument("--scenario", default="landing", help="scenario name or YAML path (default landing)")
+    controller_options(sw, "heuristic")
+    sw.add_argument("--drops", type=int_at_least(1), default=100, help="seeded drops per cell (default 100)")
+    sw.add_argument("--param", action="append", default=[], metavar="KEY=a:b:n",
+                    help="a scenario field and n values from a to b (repeatable), e.g. wind.speed_ref_mps=4:16:4")
+    sw.add_argument("--seed", type=SEED, default=50000, help="first seed (default 50000)")
+    sw.add_argument("--batch-size", type=int_at_least(1), default=50, help="drops per simulator batch (default 50)")
+    sw.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    sw.add_argument("--out", required=True, help="folder for sweep.json/.csv/.md/.png (replaced whole)")
+    executor_options(sw)
+    sw.set_defaults(func=_cmd_sweep)
 
     y = add("synth-drop", help="a measured-like drop log (sensors, dropsonde, optional hidden effects)")
     y.add_argument("--scenario", default="default", help=f"scenario name ({', '.join(available('scenarios'))}) "

@@ -83,3 +83,23 @@ def test_sysid_study_campaigns_are_the_same_in_worker_processes():
     ser = [study_task(j) for j in jobs]
     strip = [{k: v for k, v in r.items() if k != "wall_s"} for r in (par[0], ser[0])]
     assert strip[0] == strip[1]
+
+
+def test_sweep_over_two_fields_is_the_same_in_processes(tmp_path):
+    """chute sweep's grid (wind speed x release altitude): each cell as its own seeded drops, the same rows serial
+    and in 2 processes; more wind, a wider dispersion for the uncontrolled canopy; a bad key named."""
+    from chute_env.eval.benchmark import ControllerEntry
+    from chute_env.eval.sweep import parse_param, run_sweep
+
+    params = [parse_param("wind.speed_ref_mps=4:12:2"), parse_param("release.altitude_agl_m=800:1500:2")]
+    kw = dict(drops=6, seed=40000, batch_size=3)
+    ser = run_sweep("landing", ControllerEntry(name="none"), params, out=tmp_path / "s", **kw)
+    with make_executor("processes", workers=2) as ex:
+        par = run_sweep("landing", ControllerEntry(name="none"), params, out=tmp_path / "p", executor=ex, chunk=3, **kw)
+    strip = [[{k: v for k, v in c.items() if k != "wall_s"} for c in r["cells"]] for r in (ser, par)]
+    assert strip[0] == strip[1] and len(strip[0]) == 4
+    cells = {(c["wind.speed_ref_mps"], c["release.altitude_agl_m"]): c for c in ser["cells"]}
+    assert cells[(12.0, 1500.0)]["mean_miss_m"] > cells[(4.0, 1500.0)]["mean_miss_m"]
+    assert {"sweep.json", "sweep.csv", "sweep.md", "sweep.png"} <= {p.name for p in (tmp_path / "s").iterdir()}
+    assert main(["sweep", "--param", "wind.no_such=1:2:2", "--drops", "2", "--out", str(tmp_path / "bad")]) == 2
+    assert not (tmp_path / "bad").exists()
