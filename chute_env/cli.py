@@ -234,7 +234,7 @@ def _cmd_replay(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from chute_env.train.config import load_train_config
+    from chute_env.train.config import expand_runs, load_train_config
     from chute_env.train.runner import train
 
     if args.ship:
@@ -253,8 +253,31 @@ def _cmd_train(args) -> int:
         if not args.config:
             raise ValueError("train: give --config FILE (or --resume RUN_DIR)")
         cfg = load_train_config(args.config, args.overrides)
+        runs = expand_runs(cfg)
+        if len(runs) > 1 or args.ray or args.processes:
+            return _train_fan_out(runs, args)
         run_dir = train(cfg, runs_root=Path(args.runs), progress_bar=not args.no_progress)
     print(f"run folder: {run_dir}")
+    return 0
+
+
+def _train_fan_out(runs, args) -> int:
+    """Independent runs on the executor; a table of each run's folder and last held-out CEP50."""
+    from chute_env.train.runner import check_config, train_task
+
+    for cfg in runs:
+        check_config(cfg)
+    jobs = [(cfg.model_dump(), str(args.runs)) for cfg in runs]
+
+    def progress(done, total):
+        print(f"{done}/{total} runs finished", file=sys.stderr, flush=True)
+
+    with make_cli_executor(args) as executor:
+        results = executor.map(train_task, jobs, progress)
+    for r in results:
+        last = r["eval"][-1] if r["eval"] else {}
+        print(f"{r['name']}: {r['run_dir']}  CEP50 {last.get('cep50_m', float('nan')):.1f} m at "
+              f"{last.get('timesteps', '?')} steps")
     return 0
 
 
@@ -527,6 +550,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     t.add_argument("--ship", metavar="RUN_DIR", help="package a run's best model as the shipped policy")
     t.add_argument("--dest", help="with --ship: destination folder (default chute_env/policies/landing)")
+    executor_options(t)
     t.set_defaults(func=_cmd_train)
 
     b = add("bench", help="time a single drop and a batch of drops")

@@ -103,3 +103,22 @@ def test_sweep_over_two_fields_is_the_same_in_processes(tmp_path):
     assert {"sweep.json", "sweep.csv", "sweep.md", "sweep.png"} <= {p.name for p in (tmp_path / "s").iterdir()}
     assert main(["sweep", "--param", "wind.no_such=1:2:2", "--drops", "2", "--out", str(tmp_path / "bad")]) == 2
     assert not (tmp_path / "bad").exists()
+
+
+def test_train_fans_out_seeds_as_independent_runs(tmp_path, capsys):
+    """fan_out.seeds: one run folder per seed, trained in 2 worker processes; each run's evaluations equal a run
+    of the same config in this process (same seed, same machine: the same learning)."""
+    from chute_env.train.config import expand_runs, load_train_config
+    from chute_env.train.runner import train_task
+
+    rc = main(["train", "--config", "smoke", "fan_out.seeds=[0, 1]", "--processes", "2", "--runs",
+               str(tmp_path / "runs"), "--no-progress"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "smoke-s0" in out and "smoke-s1" in out
+    runs = expand_runs(load_train_config("smoke", ["fan_out.seeds=[0, 1]"]))
+    assert [r.seed for r in runs] == [0, 1]
+    here = train_task((runs[1].model_dump(), str(tmp_path / "here")))
+    there = sorted((tmp_path / "runs" / "smoke-s1").iterdir())
+    assert len(there) == 1
+    assert json.loads((there[0] / "eval.json").read_text()) == here["eval"]

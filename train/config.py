@@ -46,6 +46,15 @@ class RerunConfig(_Frozen):
     live: bool = False  # stream to a spawned viewer instead of writing run_dir/training.rrd
 
 
+class FanOut(_Frozen):
+    """Independent runs of one config (``chute train --processes N`` / ``--ray`` run them in parallel): every seed
+    of ``seeds`` crossed with every combination of ``grid`` (dotted config keys, e.g. ``hyperparams.learning_rate``,
+    to lists of values). Each run gets its own run folder, named after its values."""
+
+    seeds: list[int] = Field([], max_length=1000)
+    grid: dict[str, list] = {}
+
+
 class TrainConfig(_Frozen):
     name: str = Field("unnamed", pattern=NAME_PATTERN, max_length=100,
                       description="run name: a name, not a path (letters, digits, _ . -)")
@@ -65,6 +74,7 @@ class TrainConfig(_Frozen):
     seed: int = Field(0, ge=0)
     torch_threads: int = Field(1, ge=1, le=64)
     rerun: RerunConfig = RerunConfig()
+    fan_out: FanOut | None = None
 
     @model_validator(mode="after")
     def _check(self) -> TrainConfig:
@@ -88,6 +98,30 @@ def load_train_config(name_or_path: str | Path, overrides: list[str] | None = No
     if overrides:
         data = deep_merge(data, parse_overrides(overrides))
     return validate_model(TrainConfig, data, source=str(path))
+
+
+def expand_runs(cfg: TrainConfig) -> list[TrainConfig]:
+    """The runs of ``cfg.fan_out`` as configs of their own (``[cfg]`` without one); each validated, named
+    ``NAME-s<seed>[-<key><value>...]``."""
+    import itertools
+    import re
+
+    if cfg.fan_out is None:
+        return [cfg]
+    base = cfg.model_dump() | {"fan_out": None}
+    keys = sorted(cfg.fan_out.grid)
+    seeds = cfg.fan_out.seeds or [cfg.seed]
+    runs = []
+    for seed in seeds:
+        for values in itertools.product(*(cfg.fan_out.grid[k] for k in keys)):
+            data = deep_merge(base, {"seed": seed})
+            tag = [f"s{seed}"]
+            for k, v in zip(keys, values, strict=True):
+                data = deep_merge(data, parse_overrides([f"{k}={v!r}"]))
+                tag.append(re.sub(r"[^A-Za-z0-9_.-]", "_", f"{k.split('.')[-1]}{v}"))
+            data["name"] = f"{cfg.name}-{'-'.join(tag)}"[:100]
+            runs.append(validate_model(TrainConfig, data, source=f"fan_out run {data['name']}"))
+    return runs
 
 
 # Ranges of the SB3 hyperparameters whose meaning bounds them (the algorithms accept anything and fail later).

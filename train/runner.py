@@ -161,6 +161,15 @@ def train(cfg: TrainConfig | None = None, *, runs_root: Path = Path("runs"), res
     return run_dir
 
 
+def train_task(job: tuple) -> dict:
+    """One run of a fan-out (:func:`chute_env.train.config.expand_runs`) as a task for any executor
+    (:mod:`chute_env.executor`): (config as a dict, runs root) in; its run folder and evaluations out."""
+    data, runs_root = job
+    cfg = validate_model(TrainConfig, data, source=f"run {data.get('name')}")
+    run_dir = train(cfg, runs_root=Path(runs_root), progress_bar=False)
+    return {"name": cfg.name, "run_dir": str(run_dir), "eval": json.loads((run_dir / "eval.json").read_text())}
+
+
 def _resumable(run_dir: Path, trust: bool):
     """(config, run folder, (model bytes, VecNormalize bytes or None)) of a run's latest checkpoint, verified or
     trusted; what is unpickled later is exactly these bytes."""
