@@ -184,6 +184,7 @@ def _cmd_eval(args) -> int:
 def _cmd_sweep(args) -> int:
     from chute_env.eval.benchmark import ControllerEntry
     from chute_env.eval.sweep import SWEEP_FOLDER, parse_param, run_sweep
+    from chute_env.executor import progress_printer
     from chute_env.fileio import check_output_folder
     from chute_env.params import parse_overrides
 
@@ -191,10 +192,7 @@ def _cmd_sweep(args) -> int:
     params = [parse_param(p) for p in args.param]
     check_output_folder(args.out, **SWEEP_FOLDER)
 
-    def progress(done, total):
-        if not args.quiet:
-            print(f"\r  {done}/{total} tasks", end="" if done < total else "\n", file=sys.stderr, flush=True)
-
+    progress = progress_printer("chute sweep", quiet=args.quiet)
     with make_cli_executor(args) as executor:
         result = run_sweep(args.scenario, entry, params, drops=args.drops, seed=args.seed, out=Path(args.out),
                            batch_size=args.batch_size, chunk=args.chunk, executor=executor, trust=args.trust,
@@ -263,17 +261,15 @@ def _cmd_train(args) -> int:
 
 def _train_fan_out(runs, args) -> int:
     """Independent runs on the executor; a table of each run's folder and last held-out CEP50."""
+    from chute_env.executor import progress_printer
     from chute_env.train.runner import check_config, train_task
 
     for cfg in runs:
         check_config(cfg)
     jobs = [(cfg.model_dump(), str(args.runs)) for cfg in runs]
 
-    def progress(done, total):
-        print(f"{done}/{total} runs finished", file=sys.stderr, flush=True)
-
     with make_cli_executor(args) as executor:
-        results = executor.map(train_task, jobs, progress)
+        results = executor.map(train_task, jobs, progress_printer("chute train (runs)"))
     for r in results:
         last = r["eval"][-1] if r["eval"] else {}
         print(f"{r['name']}: {r['run_dir']}  CEP50 {last.get('cep50_m', float('nan')):.1f} m at "

@@ -4,7 +4,7 @@ Every sweep in the project (``chute eval``, the sysid study, ``chute sweep``) cu
 maps one importable function over them through :func:`make_executor`; each chunk carries its own seeds, so the
 result is the same whichever executor runs it and however many workers it has (tested bit for bit). Results come
 back in the order of the chunks. Ctrl-C cancels what has not finished (Ray: ``ray.cancel``; processes: the pool
-is shut down with its pending futures cancelled) and re-raises, so no partial result is written.
+is terminated, running tasks included) and re-raises, so no partial result is written.
 
 Ray (``pip install 'chute-env[ray]'``): without an address a private local instance is started
 (``address="local"``, one CPU per worker, no dashboard) and shut down again; with ``--address HOST:PORT`` (or
@@ -14,7 +14,7 @@ whose worker dies is retried (up to 3 times); the chunk's seeds make the retry g
 
 from __future__ import annotations
 
-import concurrent.futures as cf
+import functools
 import multiprocessing
 import os
 from collections.abc import Callable, Sequence
@@ -25,6 +25,33 @@ TASK_RETRIES = 3
 
 class ExecutorError(ValueError):
     """An executor cannot be used as asked (Ray missing, a bad address or worker count)."""
+
+
+def progress_printer(what: str, *, quiet: bool = False):
+    """A progress callback (done, total) for :meth:`map`: a bar (tqdm) on a terminal, a plain line per finished
+    task otherwise (logs, CI), nothing when quiet."""
+    import sys
+
+    if quiet:
+        return None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = {}
+
+        def on_tty(done: int, total: int) -> None:
+            if "bar" not in bar:
+                bar["bar"] = tqdm(total=total, desc=what, unit="task", file=sys.stderr)
+            bar["bar"].update(done - bar["bar"].n)
+            if done == total:
+                bar["bar"].close()
+
+        return on_tty
+
+    def plain(done: int, total: int) -> None:
+        print(f"{what}: {done}/{total} tasks", file=sys.stderr, flush=True)
+
+    return plain
 
 
 def _progress(progress, done: int, total: int) -> None:
@@ -54,26 +81,39 @@ class SerialExecutor(_Closing):
         pass
 
 
+def _leave_ctrl_c_to_the_driver() -> None:
+    """Workers ignore SIGINT (a terminal's Ctrl-C reaches the whole process group): the driver cancels the pool."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _call_indexed(fn: Callable, item: tuple):
+    k, job = item
+    return k, fn(job)
+
+
 class ProcessExecutor(_Closing):
     kind = "processes"
 
     def __init__(self, workers: int) -> None:
-        self.pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+        self.pool = multiprocessing.get_context("spawn").Pool(workers, initializer=_leave_ctrl_c_to_the_driver)
 
     def map(self, fn: Callable, jobs: Sequence, progress=None) -> list:
-        futures = {self.pool.submit(fn, job): k for k, job in enumerate(jobs)}
         out = [None] * len(jobs)
         try:
-            for n, fut in enumerate(cf.as_completed(futures), start=1):
-                out[futures[fut]] = fut.result()
+            for n, (k, result) in enumerate(self.pool.imap_unordered(functools.partial(_call_indexed, fn),
+                                                                     list(enumerate(jobs))), start=1):
+                out[k] = result
                 _progress(progress, n, len(jobs))
         except BaseException:
-            self.pool.shutdown(wait=False, cancel_futures=True)
+            self.pool.terminate()  # the running tasks too: Ctrl-C stops the work, not only the waiting
             raise
         return out
 
     def close(self) -> None:
-        self.pool.shutdown(wait=True)
+        self.pool.close()
+        self.pool.join()
 
 
 def _import_ray():

@@ -26,7 +26,7 @@ from chute_env.agents import make_controller
 from chute_env.agents.base import check_controller_kwargs, trusted_kwargs
 from chute_env.envs.core import LandingCore
 from chute_env.eval.statistics import ANCHORS, cep_interval, sign_test
-from chute_env.executor import SerialExecutor, chunks
+from chute_env.executor import SerialExecutor, chunks, progress_printer
 from chute_env.fileio import check_output_folder, replace_folder, write_file
 from chute_env.params import NAME_PATTERN, ConfigError, _Frozen, read_yaml, validate_model
 from chute_env.scenario import available_scenarios, load_scenario
@@ -222,13 +222,8 @@ def _fly_suite(suite: Suite, quiet: bool, rec_file, trust: bool = False, pinned=
             jobs.append((level, entry, part, suite.batch_size, 2.0 if rec_file is not None else None, trust, pinned))
             owner.append(p)
 
-    def progress(done, total):
-        if not quiet:
-            print(f"\r  {done}/{total} tasks of {chunk} drops", end="", file=sys.stderr, flush=True)
-
+    progress = progress_printer(f"chute eval ({chunk} drops a task)", quiet=quiet)
     outputs = (executor or SerialExecutor()).map(fly_chunk, jobs, progress)
-    if not quiet:
-        print(file=sys.stderr)
     rows, points, misses = [], {}, {}
     for p, (level, entry) in enumerate(pairs):
         label = entry.label or entry.name

@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -120,6 +119,7 @@ def study_task(job: tuple) -> dict:
 
 def main(argv=None) -> int:
     from chute_env.cli_options import executor_options, make_cli_executor
+    from chute_env.executor import progress_printer
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=4)
@@ -133,11 +133,8 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    def progress(done, total):
-        print(f"{done}/{total} campaigns", file=sys.stderr, flush=True)
-
     with make_cli_executor(args) as executor:
-        rows = executor.map(study_task, jobs, progress)
+        rows = executor.map(study_task, jobs, progress_printer("sysid study (campaigns)"))
     for row in rows:
         print(json.dumps({k: row[k] for k in ("case", "seed", "claimed", "named", "unexplained")}))
     atomic_write(out / "study.json", json.dumps(rows, indent=2) + "\n")

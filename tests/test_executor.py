@@ -122,3 +122,33 @@ def test_train_fans_out_seeds_as_independent_runs(tmp_path, capsys):
     there = sorted((tmp_path / "runs" / "smoke-s1").iterdir())
     assert len(there) == 1
     assert json.loads((there[0] / "eval.json").read_text()) == here["eval"]
+
+
+def test_ctrl_c_cancels_the_workers_and_writes_nothing(tmp_path):
+    """Ctrl-C (SIGINT to the process group, as a terminal sends it) during an eval on 2 worker processes: exit
+    130, no result folder, no temporary folder, no worker left running."""
+    import signal
+    import subprocess
+    import time
+
+    (tmp_path / "in").mkdir()
+    suite = tmp_path / "in" / "suite.yaml"
+    suite.write_text(json.dumps(SUITE.model_copy(update={"drops": 200}).model_dump()))
+    out = tmp_path / "res"
+    p = subprocess.Popen([sys.executable, "-m", "chute_env.cli", "eval", "--suite", str(suite), "--processes", "2",
+                          "--out", str(out)], stderr=subprocess.PIPE, text=True, start_new_session=True)
+    line = p.stderr.readline()  # the first finished task: the workers are up and flying
+    assert "tasks" in line, line
+    time.sleep(1.0)
+    os.killpg(p.pid, signal.SIGINT)
+    assert p.wait(timeout=120) == 130
+    assert "interrupted" in p.stderr.read()
+    assert [q.name for q in tmp_path.iterdir()] == ["in"]
+    for _ in range(40):  # the whole group is gone (terminated workers may linger a moment as zombies)
+        try:
+            os.killpg(p.pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.25)
+    else:
+        pytest.fail("a worker process outlived the interrupted eval")
