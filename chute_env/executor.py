@@ -88,9 +88,18 @@ def _leave_ctrl_c_to_the_driver() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+def one_thread(fn: Callable, job):
+    """``fn(job)`` with the compiled kernels on one thread: a worker is one CPU of the pool (the serial run's
+    batches use all cores through numba's threads; two such workers on two cores would fight for them)."""
+    import numba
+
+    numba.set_num_threads(1)
+    return fn(job)
+
+
 def _call_indexed(fn: Callable, item: tuple):
     k, job = item
-    return k, fn(job)
+    return k, one_thread(fn, job)
 
 
 class ProcessExecutor(_Closing):
@@ -145,8 +154,8 @@ class RayExecutor(_Closing):
 
     def map(self, fn: Callable, jobs: Sequence, progress=None) -> list:
         ray = self.ray
-        remote = ray.remote(num_cpus=1, max_retries=TASK_RETRIES)(fn)
-        refs = [remote.remote(job) for job in jobs]
+        remote = ray.remote(num_cpus=1, max_retries=TASK_RETRIES)(one_thread)
+        refs = [remote.remote(fn, job) for job in jobs]
         index = {ref: k for k, ref in enumerate(refs)}
         out, pending = [None] * len(refs), list(refs)
         try:
