@@ -41,7 +41,7 @@ def test_ray_is_optional_and_says_which_extra(monkeypatch):
     assert main(["eval", "--suite", "smoke", "--ray", "--out", "unused"]) == 2
 
 
-def test_local_ray_gives_the_serial_rows_and_survives_a_killed_worker(serial, tmp_path, capsys, monkeypatch):
+def test_local_ray_gives_the_serial_rows_and_survives_a_killed_worker(serial, tmp_path, monkeypatch):
     ray = pytest.importorskip("ray")
     monkeypatch.setenv("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
     monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
@@ -68,8 +68,6 @@ def test_local_ray_gives_the_serial_rows_and_survives_a_killed_worker(serial, tm
         assert _rows(json.loads((tmp_path / "cli" / "results.json").read_text())) == _rows(serial)
     finally:
         ray.shutdown()
-    os.environ.pop("CHUTE_TEST_DIE_ONCE", None)
-    capsys.readouterr()
 
 
 @pytest.mark.slow
