@@ -71,7 +71,7 @@ def check_series(path: Path, what: str, s: Series, ranges: dict[str, tuple[float
     if back.size:
         i = int(back[0])
         raise LogImportError(f"{path}: {what}: time is not strictly increasing at sample {i + 1} "
-                           f"({t[i]:.6f} s then {t[i + 1]:.6f} s); expected a monotonic logger clock")
+                             f"({t[i]:.6f} s then {t[i + 1]:.6f} s); expected a monotonic logger clock")
     for name, (lo, hi) in ranges.items():
         if name not in s.columns:
             continue
@@ -82,7 +82,7 @@ def check_series(path: Path, what: str, s: Series, ranges: dict[str, tuple[float
         if bad.size:
             i = int(bad[0])
             raise LogImportError(f"{path}: {what}.{name} at t = {t[i]:.3f} s: {v[i]!r}; expected a finite value in "
-                               f"[{lo:g}, {hi:g}]")
+                                 f"[{lo:g}, {hi:g}]")
 
 
 def check_raw_log(raw: RawLog) -> None:
@@ -90,7 +90,7 @@ def check_raw_log(raw: RawLog) -> None:
     if raw.gps is None or len(raw.gps.t) < MIN_GPS_FIXES:
         n = 0 if raw.gps is None else len(raw.gps.t)
         raise LogImportError(f"{raw.path}: GPS: {n} position fixes; a drop log needs at least {MIN_GPS_FIXES} "
-                           f"(latitude, longitude, altitude)")
+                             f"(latitude, longitude, altitude)")
     for c in ("lat_deg", "lon_deg", "alt_msl_m"):
         if c not in raw.gps.columns:
             raise LogImportError(f"{raw.path}: GPS: no {c.split('_')[0]} field")
