@@ -173,11 +173,7 @@ def run_suite(suite: Suite, out: Path, *, quiet: bool = False, rrd: Path | None 
         rows, points, misses = _fly_suite(suite, quiet, rec_file, trust, tuple(pinned_sha256), executor, chunk)
         compare_rows(rows, misses)
         result = {"suite": suite.model_dump(), "results": rows}
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-        texts = dict(zip(RESULT_FILES, (json.dumps(result, indent=2) + "\n", buf.getvalue(), markdown_table(rows),
+        texts = dict(zip(RESULT_FILES, (json.dumps(result, indent=2) + "\n", rows_csv(rows), markdown_table(rows),
                                         landing_plot(points, suite)), strict=True))
         with replace_folder(out, **RESULT_FOLDER) as tmp:
             for name, data in texts.items():
@@ -186,50 +182,62 @@ def run_suite(suite: Suite, out: Path, *, quiet: bool = False, rrd: Path | None 
 
 
 def fly_chunk(job: tuple) -> tuple[dict, float]:
-    """One task of a suite: ``fly_test_set`` on one chunk of seeds of one (level, controller) pair, and its wall
+    """One task: ``fly_test_set`` on one chunk of seeds of one (scenario, controller, overrides) group, and its wall
     time (s). A module-level function, so local processes and Ray workers import it by name."""
-    level, entry, seeds, batch_size, log_rate_hz, trust, pinned = job
+    level, entry, seeds, batch_size, log_rate_hz, trust, pinned, overrides = job
     t0 = time.perf_counter()
-    res = fly_test_set(level, entry, seeds, batch_size, log_rate_hz=log_rate_hz, trust=trust, pinned_sha256=pinned)
+    res = fly_test_set(level, entry, seeds, batch_size, log_rate_hz=log_rate_hz, overrides=overrides, trust=trust,
+                       pinned_sha256=pinned)
     return res, time.perf_counter() - t0
 
 
 def _merge_chunks(parts: list[dict]) -> dict:
-    """The chunks' results of one pair joined in seed order (arrays concatenated, logged drops listed)."""
+    """The chunks' results of one group joined in seed order (arrays concatenated, logged drops listed)."""
     out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0] if k != "drops"}
     if "drops" in parts[0]:
         out["drops"] = [d for p in parts for d in p["drops"]]
     return out
 
 
+def fly_groups(groups: list[tuple], seeds: list[int], *, batch_size: int, chunk: int | None, executor=None,
+               progress=None, what: str = "the batch size", log_rate_hz: float | None = None, trust: bool = False,
+               pinned=()) -> list[tuple[dict, float]]:
+    """For each group (scenario, controller entry, overrides): the same ``seeds`` flown in chunks of ``chunk``
+    drops over ``executor`` (default serial), joined back in seed order, with the summed wall time of its tasks.
+    ``chunk`` must be a multiple of ``batch_size`` (``what`` names it in the error): a chunk flies whole batches,
+    so the result does not depend on the chunking or the executor."""
+    chunk = chunk or batch_size
+    if chunk % batch_size:
+        raise ValueError(f"--chunk {chunk}: must be a multiple of {what} {batch_size} (a chunk flies whole batches, "
+                         "so the result does not depend on the chunking)")
+    parts = chunks(seeds, chunk)
+    jobs = [(level, entry, part, batch_size, log_rate_hz, trust, tuple(pinned), overrides)
+            for level, entry, overrides in groups for part in parts]
+    outputs = (executor or SerialExecutor()).map(fly_chunk, jobs, progress)
+    out = []
+    for g in range(len(groups)):
+        mine = outputs[g * len(parts):(g + 1) * len(parts)]
+        out.append((_merge_chunks([r for r, _ in mine]), sum(w for _, w in mine)))
+    return out
+
+
 def _fly_suite(suite: Suite, quiet: bool, rec_file, trust: bool = False, pinned=(), executor=None,
                chunk: int | None = None):
     """Every (level, controller) pair: result rows, touchdown points and per-drop misses (both keyed by (level,
-    label)); drops logged to rec_file if given. The pairs' seeds are cut into chunks of ``chunk`` drops (a
-    multiple of the suite's batch size, so each chunk flies the very batches the serial run flies) and mapped over
-    ``executor`` (:mod:`chute_env.executor`; default serial)."""
+    label)); drops logged to rec_file if given. The pairs fly on ``executor`` in chunks of ``chunk`` drops
+    (:func:`fly_groups`)."""
     from chute_env.rerun_log import PALETTE, log_drop, log_touchdowns
 
-    chunk = chunk or suite.batch_size
-    if chunk % suite.batch_size:
-        raise ValueError(f"--chunk {chunk}: must be a multiple of the suite's batch_size {suite.batch_size} (a chunk "
-                         "flies whole batches, so the result does not depend on the chunking)")
-    seeds = list(range(suite.seed, suite.seed + suite.drops))
     pairs = [(level, entry) for level in suite.levels for entry in suite.controllers]
-    jobs, owner = [], []
-    for p, (level, entry) in enumerate(pairs):
-        for part in chunks(seeds, chunk):
-            jobs.append((level, entry, part, suite.batch_size, 2.0 if rec_file is not None else None, trust, pinned))
-            owner.append(p)
-
-    progress = progress_printer(f"chute eval ({chunk} drops a task)", quiet=quiet)
-    outputs = (executor or SerialExecutor()).map(fly_chunk, jobs, progress)
+    seeds = list(range(suite.seed, suite.seed + suite.drops))
+    flown = fly_groups([(level, entry, None) for level, entry in pairs], seeds, batch_size=suite.batch_size,
+                       chunk=chunk, executor=executor, what="the suite's batch_size",
+                       progress=progress_printer(f"chute eval ({chunk or suite.batch_size} drops a task)", quiet=quiet),
+                       log_rate_hz=2.0 if rec_file is not None else None, trust=trust, pinned=pinned)
     rows, points, misses = [], {}, {}
-    for p, (level, entry) in enumerate(pairs):
+    for (level, entry), (res, wall) in zip(pairs, flown, strict=True):
         label = entry.label or entry.name
-        mine = [o for o, k in zip(outputs, owner, strict=True) if k == p]
-        res = _merge_chunks([r for r, _ in mine])
-        row = {"scenario": level, "controller": label} | metrics(res) | {"wall_s": sum(w for _, w in mine)}
+        row = {"scenario": level, "controller": label} | metrics(res) | {"wall_s": wall}
         rows.append(row)
         points[(level, label)] = res["touchdown_point"]
         misses[(level, label)] = res["miss"]
@@ -264,6 +272,15 @@ def compare_rows(rows: list[dict], misses: dict) -> None:
                 continue
             t = sign_test(misses[(level, r["controller"])], misses[(level, best["controller"])])
             r["closer_than_best"], r["farther_than_best"], r["sign_test_p_vs_best"] = t["closer"], t["farther"], t["p"]
+
+
+def rows_csv(rows: list[dict]) -> str:
+    """Result rows as CSV text, the keys of the first row as the header."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    w.writeheader()
+    w.writerows(rows)
+    return buf.getvalue()
 
 
 def markdown_table(rows: list[dict]) -> str:

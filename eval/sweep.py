@@ -13,18 +13,15 @@ value of the second) as one folder, swapped in whole.
 
 from __future__ import annotations
 
-import csv
 import io
 import itertools
 import json
 import math
-import time
 
 import numpy as np
 
-from chute_env.eval.benchmark import ControllerEntry, fly_test_set, metrics
+from chute_env.eval.benchmark import ControllerEntry, fly_groups, metrics, rows_csv
 from chute_env.eval.statistics import cep_interval
-from chute_env.executor import SerialExecutor, chunks
 from chute_env.fileio import check_output_folder, replace_folder, write_file
 from chute_env.params import ConfigError, deep_merge, parse_overrides
 from chute_env.scenario import load_scenario
@@ -75,57 +72,31 @@ def _overrides(cell: dict) -> dict:
     return out
 
 
-def sweep_task(job: tuple) -> tuple[dict, float]:
-    """One chunk of one cell (a module-level function for any executor)."""
-    scenario, cell, entry, seeds, batch_size, trust, pinned = job
-    t0 = time.perf_counter()
-    res = fly_test_set(scenario, entry, seeds, batch_size, overrides=_overrides(cell), trust=trust,
-                       pinned_sha256=pinned)
-    return res, time.perf_counter() - t0
-
-
 def run_sweep(scenario: str, entry: ControllerEntry, params: list[tuple[str, np.ndarray]], *, drops: int, seed: int,
               out, batch_size: int = 50, chunk: int | None = None, executor=None, trust: bool = False,
               pinned_sha256=(), progress=None) -> dict:
     """The sweep (module docstring); returns the content of sweep.json."""
     out = check_output_folder(out, **SWEEP_FOLDER)
-    chunk = chunk or batch_size
-    if chunk % batch_size:
-        raise ConfigError(f"--chunk {chunk}: must be a multiple of the batch size {batch_size}")
     cells = sweep_cells(scenario, params)
-    seeds = list(range(seed, seed + drops))
-    jobs, owner = [], []
-    for c, cell in enumerate(cells):
-        for part in chunks(seeds, chunk):
-            jobs.append((scenario, cell, entry, part, batch_size, trust, tuple(pinned_sha256)))
-            owner.append(c)
-    outputs = (executor or SerialExecutor()).map(sweep_task, jobs, progress)
+    flown = fly_groups([(scenario, entry, _overrides(cell)) for cell in cells], list(range(seed, seed + drops)),
+                       batch_size=batch_size, chunk=chunk, executor=executor, progress=progress, trust=trust,
+                       pinned=pinned_sha256)
     rows, points = [], []
-    for c, cell in enumerate(cells):
-        mine = [o for o, k in zip(outputs, owner, strict=True) if k == c]
-        res = {k: np.concatenate([r[k] for r, _ in mine]) for k in mine[0][0] if k != "drops"}
+    for cell, (res, wall) in zip(cells, flown, strict=True):
         row = cell | metrics(res) | {"cep50_ci95_m": cep_interval(res["miss"], 0.5),
                                      "cep90_ci95_m": cep_interval(res["miss"], 0.9),
-                                     "wall_s": sum(w for _, w in mine)}
+                                     "wall_s": wall}
         rows.append(row)
         points.append(res["touchdown_point"].tolist())
     result = {"scenario": scenario, "controller": entry.model_dump(), "drops": drops, "seed": seed,
               "params": {k: v.tolist() for k, v in params}, "cells": rows, "touchdown_points_m": points}
     keys = [k for k, _ in params]
-    texts = {"sweep.json": json.dumps(result, indent=2) + "\n", "sweep.csv": _csv(rows),
+    texts = {"sweep.json": json.dumps(result, indent=2) + "\n", "sweep.csv": rows_csv(rows),
              "sweep.md": _markdown(rows, keys), "sweep.png": _plot(rows, keys)}
     with replace_folder(out, **SWEEP_FOLDER) as tmp:
         for name, data in texts.items():
             write_file(tmp / name, data)
     return result
-
-
-def _csv(rows: list[dict]) -> str:
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0]))
-    w.writeheader()
-    w.writerows(rows)
-    return buf.getvalue()
 
 
 def _markdown(rows: list[dict], keys: list[str]) -> str:

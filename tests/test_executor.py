@@ -55,7 +55,7 @@ def test_local_ray_gives_the_serial_rows_and_survives_a_killed_worker(serial, tm
             assert _rows(par) == _rows(serial)
             from tests.raytasks import die_once_then_fly
 
-            jobs = [("landing", SUITE.controllers[1], [30000 + k], 1, None, False, ()) for k in range(3)]
+            jobs = [("landing", SUITE.controllers[1], [30000 + k], 1, None, False, (), None) for k in range(3)]
             first = ex.map(die_once_then_fly, jobs)
         assert (tmp_path / "died").exists()  # one worker really died and the task ran again
         from chute_env.eval.benchmark import fly_chunk

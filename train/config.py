@@ -4,6 +4,8 @@ errors)."""
 from __future__ import annotations
 
 import inspect
+import itertools
+import re
 from pathlib import Path
 from typing import Literal
 
@@ -103,9 +105,6 @@ def load_train_config(name_or_path: str | Path, overrides: list[str] | None = No
 def expand_runs(cfg: TrainConfig) -> list[TrainConfig]:
     """The runs of ``cfg.fan_out`` as configs of their own (``[cfg]`` without one); each validated, named
     ``NAME-s<seed>[-<key><value>...]``."""
-    import itertools
-    import re
-
     if cfg.fan_out is None:
         return [cfg]
     base = cfg.model_dump() | {"fan_out": None}

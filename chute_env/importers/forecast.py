@@ -22,6 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from chute_env.importers.records import LogImportError
+from chute_env.importers.sondes import isa_temperature_offset
+from chute_env.params import validate_model
+from chute_env.scenario import Scenario
 
 G0 = 9.80665
 NAMES = {"u": ("u", "ugrdprs", "ua", "UGRD"), "v": ("v", "vgrdprs", "va", "VGRD"), "t": ("t", "tmpprs", "ta", "TMP"),
@@ -117,9 +120,6 @@ def forecast_scenario(base, forecast: dict, *, name: str, description: str, drop
                       error: dict | None = None):
     """``base`` (a Scenario) with the forecast's wind as a table above the drop zone, the ISA temperature offset of
     its lowest 3 km, and, given a forecast error, that error as the episodes' forecast model."""
-    from chute_env.importers.sondes import isa_temperature_offset
-    from chute_env.params import validate_model
-    from chute_env.scenario import Scenario
 
     z_ground = base.drop_zone.elevation_m if drop_zone_elevation_m is None else drop_zone_elevation_m
     h = forecast["z"] - z_ground

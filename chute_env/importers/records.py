@@ -54,6 +54,16 @@ def text_number(path: Path, line: int, name: str, text: str) -> float:
     return v
 
 
+def read_text_lines(path: Path, what: str) -> list[str]:
+    """A text file's lines; a missing file, or one that is not UTF-8 text, is an error saying it is not ``what``."""
+    try:
+        return Path(path).read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError as exc:
+        raise LogImportError(f"{path}: not UTF-8 text (byte {exc.start}): not {what}") from None
+    except FileNotFoundError:
+        raise LogImportError(f"{path}: no such file") from None
+
+
 GPS_RANGES = {"lat_deg": (-90.0, 90.0), "lon_deg": (-180.0, 360.0), "alt_msl_m": (-1000.0, 30000.0),
               "vn": (-200.0, 200.0), "ve": (-200.0, 200.0), "vd": (-200.0, 200.0)}
 ATTITUDE_RANGES = {"roll": (-np.pi - 1e-6, np.pi + 1e-6), "pitch": (-np.pi / 2 - 1e-6, np.pi / 2 + 1e-6),

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from chute_env.importers.records import LogImportError, text_number
+from chute_env.importers.records import LogImportError, read_text_lines, text_number
 
 KT = 0.514444
 EOL_NAMES = ("Press", "Temp", "Dewpt", "RH", "Uwind", "Vwind", "Wspd", "Dir", "dZ", "GeoPoAlt", "Lon", "Lat",
@@ -31,20 +31,12 @@ EOL_NAMES = ("Press", "Temp", "Dewpt", "RH", "Uwind", "Vwind", "Wspd", "Dir", "d
 UWYO_NAMES = ("PRES", "HGHT", "TEMP", "DWPT", "RELH", "MIXR", "DRCT", "SKNT")
 
 
-def _lines(path: Path) -> list[str]:
-    try:
-        return path.read_text(encoding="utf-8", errors="strict").splitlines()
-    except UnicodeDecodeError as exc:
-        raise LogImportError(f"{path}: not text (byte {exc.start}): not a sounding file") from None
-    except FileNotFoundError:
-        raise LogImportError(f"--sonde {path}: no such file") from None
 
-
-
-def read_eol(path: Path) -> dict[str, np.ndarray]:
-    """Columns z (m MSL), wx, wy (m/s), pressure_pa, temperature_k, rh (0-1; NaN where missing) of an EOL file."""
+def read_eol(path: Path, lines: list[str] | None = None) -> dict[str, np.ndarray]:
+    """Columns z (m MSL), wx, wy (m/s), pressure_pa, temperature_k, rh (0-1; NaN where missing) of an EOL file
+    (``lines``: its text when already read)."""
     path = Path(path)
-    lines = _lines(path)
+    lines = read_text_lines(path, "a sounding") if lines is None else lines
     head = next((k for k, ln in enumerate(lines) if ln.split()[:1] == ["Time"] and "Uwind" in ln), None)
     if head is None or not any("EOL Sounding Format" in ln for ln in lines[:head]):
         raise LogImportError(f"{path}: not an EOL sounding: no 'File Format/Version: EOL Sounding Format' line and "
@@ -70,10 +62,10 @@ def read_eol(path: Path) -> dict[str, np.ndarray]:
                    col["RH"] / 100.0)
 
 
-def read_uwyo(path: Path) -> dict[str, np.ndarray]:
+def read_uwyo(path: Path, lines: list[str] | None = None) -> dict[str, np.ndarray]:
     """The same columns from a University of Wyoming text sounding."""
     path = Path(path)
-    lines = _lines(path)
+    lines = read_text_lines(path, "a sounding") if lines is None else lines
     head = next((k for k, ln in enumerate(lines) if tuple(ln.split()[:len(UWYO_NAMES)]) == UWYO_NAMES), None)
     if head is None:
         raise LogImportError(f"{path}: not a Wyoming text sounding: no column header "
@@ -130,10 +122,11 @@ SONDE_FORMATS = {"eol": read_eol, "uwyo": read_uwyo}
 def read_sonde(path: Path, fmt: str | None = None) -> tuple[dict, str]:
     """(columns, format) of a sounding; the format is guessed from the content when not given."""
     path = Path(path)
+    lines = read_text_lines(path, "a sounding")
     if fmt is None:
-        text = "\n".join(_lines(path)[:60])
+        text = "\n".join(lines[:60])
         fmt = "eol" if "EOL Sounding Format" in text else "uwyo" if "PRES" in text and "SKNT" in text else None
         if fmt is None:
             raise LogImportError(f"{path}: not a sounding this tool reads (expected an EOL dropsonde file or a "
                                  f"Wyoming text list; formats: {sorted(SONDE_FORMATS)})")
-    return SONDE_FORMATS[fmt](path), fmt
+    return SONDE_FORMATS[fmt](path, lines), fmt

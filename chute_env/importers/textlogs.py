@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from chute_env.importers.records import LogImportError, RawLog, Series, text_number
+from chute_env.importers.records import LogImportError, RawLog, Series, read_text_lines, text_number
 
 FLYSIGHT_FIELDS = ("time", "lat", "lon", "hMSL", "velN", "velE", "velD")
 
@@ -29,17 +29,10 @@ def _iso_to_unix(path: Path, line: int, text: str) -> float:
 
 
 
-def _read_text(path: Path) -> list[str]:
-    try:
-        return path.read_text(encoding="utf-8").splitlines()
-    except UnicodeDecodeError as exc:
-        raise LogImportError(f"{path}: not UTF-8 text (byte {exc.start}): not a text log") from None
-
-
 def read_flysight(path: Path) -> RawLog:
     """A FlySight 1 or 2 track (module docstring) as a :class:`RawLog`."""
     path = Path(path)
-    lines = _read_text(path)
+    lines = read_text_lines(path, "a text log")
     if lines and lines[0].startswith("$FLYS"):
         cols = next((ln.split(",")[2:] for ln in lines if ln.startswith("$COL,GNSS,")), None)
         if cols is None:
@@ -103,7 +96,7 @@ def read_csv(path: Path, columns) -> RawLog:
     """A generic CSV log: ``columns`` (an :class:`~chute_env.importers.maps.CsvColumns`) names the time, GPS,
     attitude, rate and actuator columns and their units; empty cells are samples a sensor did not have."""
     path = Path(path)
-    lines = _read_text(path)
+    lines = read_text_lines(path, "a text log")
     reader = csv.reader(lines, delimiter=columns.delimiter)
     try:
         header = [h.strip() for h in next(reader)]
