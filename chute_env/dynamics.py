@@ -59,7 +59,12 @@ from chute_env.kernel import ENV_SLICES, NE, NP, NX, SYSTEM_SLICES, EnvVector, S
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.params import SystemParams
 from chute_env.turbulence import dryden_step, dryden_step_path
-from chute_env.wind import mean_wind_at, mean_wind_slope_at, thermal_vertical_wind, thermal_vertical_wind_gradient
+from chute_env.wind import (
+    mean_wind_and_slope_at,
+    mean_wind_at,
+    thermal_vertical_wind,
+    thermal_vertical_wind_and_gradient,
+)
 
 G_EARTH = 9.80665
 
@@ -190,7 +195,10 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, t, r, out) -> None:
     function (the hot loop); its parts are tested one by one against the paper's equations."""
     _r_ub(x[3:7], r)
     rho = air_density(x[2], env[E_DT], int(env[E_ATM]))
-    wu0, wu1, wu2 = wind_u(x, gust_u, env, wtab, therm)
+    # Air velocity at O (ENU) and the gradient J of its mean and thermal parts, from one table and thermal lookup
+    wx, wy, sx, sy = mean_wind_and_slope_at(x[2], env[E_WZ0], env[E_WDZ], wtab)
+    wz, tx, ty, tz = thermal_vertical_wind_and_gradient(x[0], x[1], x[2] - env[E_ZGROUND], therm)
+    wu0, wu1, wu2 = wx + gust_u[0], wy + gust_u[1], wz + gust_u[2]
     # Wind in {b} (Eq. 20): v_w_b = R_ub^T w_u
     vw0 = r[0, 0] * wu0 + r[1, 0] * wu1 + r[2, 0] * wu2
     vw1 = r[0, 1] * wu0 + r[1, 1] * wu1 + r[2, 1] * wu2
@@ -223,9 +231,7 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, t, r, out) -> None:
     d1 = -(rr * vw0 - p * vw2)
     d2 = -(p * vw1 - q * vw0)
     if sp[P_AIRACC] != 0.0:
-        # Gradient J of the mean and thermal air velocity at O (the gust is not differentiable: see docstring)
-        sx, sy = mean_wind_slope_at(x[2], env[E_WZ0], env[E_WDZ], wtab)
-        tx, ty, tz = thermal_vertical_wind_gradient(x[0], x[1], x[2] - env[E_ZGROUND], therm)
+        # J is of the mean and thermal air velocity only (the gust is not differentiable: see docstring)
         pd0 = r[0, 0] * u + r[0, 1] * v + r[0, 2] * w
         pd1 = r[1, 0] * u + r[1, 1] * v + r[1, 2] * w
         pd2 = r[2, 0] * u + r[2, 1] * v + r[2, 2] * w

@@ -80,56 +80,41 @@ class WindProfile:
 
 
 @njit(cache=True, inline="always")
-def mean_wind_at(z_msl: float, z0: float, dz: float, table: np.ndarray) -> tuple[float, float]:
-    """Linear interpolation in a uniform wind table (kernel side of :meth:`WindProfile.grid`)."""
+def mean_wind_and_slope_at(z_msl: float, z0: float, dz: float, table: np.ndarray) -> tuple[float, float, float, float]:
+    """Linear interpolation in a uniform wind table (kernel side of :meth:`WindProfile.grid`): (w_x, w_y) (m/s)
+    and their slope d/dz (1/s), the table segment's, 0 outside the table where the wind is held."""
     n = table.shape[0]
     s = (z_msl - z0) / dz
-    if s <= 0.0:
-        return table[0, 0], table[0, 1]
+    if s < 0.0:
+        return table[0, 0], table[0, 1], 0.0, 0.0
     if s >= n - 1:
-        return table[n - 1, 0], table[n - 1, 1]
+        return table[n - 1, 0], table[n - 1, 1], 0.0, 0.0
     i = int(s)
     f = s - i
-    return (
-        table[i, 0] + f * (table[i + 1, 0] - table[i, 0]),
-        table[i, 1] + f * (table[i + 1, 1] - table[i, 1]),
-    )
+    d0, d1 = table[i + 1, 0] - table[i, 0], table[i + 1, 1] - table[i, 1]
+    return table[i, 0] + f * d0, table[i, 1] + f * d1, d0 / dz, d1 / dz
+
+
+@njit(cache=True, inline="always")
+def mean_wind_at(z_msl: float, z0: float, dz: float, table: np.ndarray) -> tuple[float, float]:
+    """(w_x, w_y) (m/s) of :func:`mean_wind_and_slope_at`."""
+    wx, wy, _, _ = mean_wind_and_slope_at(z_msl, z0, dz, table)
+    return wx, wy
 
 
 THERMAL_TAPER_M = 100.0  # vertical air motion fades linearly to zero over the last 100 m above ground
 
 
 @njit(cache=True)
-def thermal_vertical_wind(x_u: float, y_u: float, h_agl: float, thermals: np.ndarray) -> float:
-    """Vertical air velocity (m/s, up > 0) of thermal/downdraft columns at (x_u, y_u) and height h_agl (m).
+def thermal_vertical_wind_and_gradient(x_u: float, y_u: float, h_agl: float,
+                                       thermals: np.ndarray) -> tuple[float, float, float, float]:
+    """Vertical air velocity (m/s, up > 0) of thermal/downdraft columns at (x_u, y_u) and height h_agl (m), and its
+    gradient (d/dx, d/dy, d/dz, 1/s).
 
     thermals: (K, 4) rows [x_c (m E), y_c (m N), radius (m), w_peak (m/s)]; a Gaussian column
     w = w_peak exp(-(r/R)^2), tapering linearly to zero at the ground (air cannot flow through it).
     Rows with w_peak = 0 are unused.
     """
-    w = 0.0
-    for k in range(thermals.shape[0]):
-        if thermals[k, 3] != 0.0:
-            dx, dy = x_u - thermals[k, 0], y_u - thermals[k, 1]
-            w += thermals[k, 3] * math.exp(-(dx * dx + dy * dy) / (thermals[k, 2] * thermals[k, 2]))
-    return w * min(1.0, max(0.0, h_agl / THERMAL_TAPER_M))
-
-
-@njit(cache=True, inline="always")
-def mean_wind_slope_at(z_msl: float, z0: float, dz: float, table: np.ndarray) -> tuple[float, float]:
-    """d(w_x, w_y)/dz (1/s) of :func:`mean_wind_at`: the slope of the table segment at z_msl, 0 outside it."""
-    n = table.shape[0]
-    s = (z_msl - z0) / dz
-    if s < 0.0 or s >= n - 1:
-        return 0.0, 0.0
-    i = int(s)
-    return (table[i + 1, 0] - table[i, 0]) / dz, (table[i + 1, 1] - table[i, 1]) / dz
-
-
-@njit(cache=True)
-def thermal_vertical_wind_gradient(x_u: float, y_u: float, h_agl: float,
-                                   thermals: np.ndarray) -> tuple[float, float, float]:
-    """The gradient (d/dx, d/dy, d/dz, 1/s) of :func:`thermal_vertical_wind` at (x_u, y_u, h_agl)."""
     taper = min(1.0, max(0.0, h_agl / THERMAL_TAPER_M))
     gx, gy, w = 0.0, 0.0, 0.0
     for k in range(thermals.shape[0]):
@@ -140,4 +125,10 @@ def thermal_vertical_wind_gradient(x_u: float, y_u: float, h_agl: float,
             gx += -2.0 * dx / r2 * wk
             gy += -2.0 * dy / r2 * wk
     gz = w / THERMAL_TAPER_M if 0.0 < h_agl < THERMAL_TAPER_M else 0.0
-    return gx * taper, gy * taper, gz
+    return w * taper, gx * taper, gy * taper, gz
+
+
+@njit(cache=True)
+def thermal_vertical_wind(x_u: float, y_u: float, h_agl: float, thermals: np.ndarray) -> float:
+    """The vertical air velocity (m/s) of :func:`thermal_vertical_wind_and_gradient`."""
+    return thermal_vertical_wind_and_gradient(x_u, y_u, h_agl, thermals)[0]
