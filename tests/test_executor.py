@@ -142,7 +142,7 @@ def test_ctrl_c_cancels_the_workers_and_writes_nothing(tmp_path):
     assert p.wait(timeout=120) == 130
     assert "interrupted" in p.stderr.read()
     assert [q.name for q in tmp_path.iterdir()] == ["in"]
-    for _ in range(40):  # the whole group is gone (terminated workers may linger a moment as zombies)
+    for _ in range(240):  # the whole group is gone (terminated workers linger as zombies until reaped: 2 s here)
         try:
             os.killpg(p.pid, 0)
         except ProcessLookupError:
