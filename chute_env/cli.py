@@ -371,6 +371,136 @@ def _cmd_forecast(args) -> int:
     return 0
 
 
+def _float_list(text: str, option: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise ValueError(f"{option} {text!r}: expected comma-separated numbers, e.g. 0.16,0.29,0.40") from None
+
+
+def _airdrop_inputs(args):
+    """The AirdropSpec, Weather and target of ``chute airdrop`` / ``chute carp`` options."""
+    import math
+
+    from chute_env.airdrop.catalogue import load_catalogue
+    from chute_env.airdrop.drop import AirdropSpec, Weather
+    from chute_env.airdrop.opening import Reefing
+    from chute_env.wind import WindProfile
+
+    weather, target = Weather(wind=WindProfile.uniform(0.0, 0.0)), (0.0, 0.0)
+    if args.scenario:
+        from chute_env.scenario import load_scenario
+
+        sc = load_scenario(args.scenario)
+        weather = Weather(wind=sc.wind.profile(sc.drop_zone.elevation_m), z_ground_msl=sc.drop_zone.elevation_m,
+                          temperature_offset_k=sc.atmosphere.temperature_offset_k, atmosphere=sc.atmosphere.model,
+                          turbulence=sc.turbulence.severity, turbulence_scale=sc.turbulence.intensity_scale,
+                          turbulence_model=sc.turbulence.model)
+        target = tuple(float(v) for v in sc.drop_zone.target_m)
+    cat = load_catalogue()
+    if args.canopy not in cat.canopies:
+        raise ValueError(f"--canopy {args.canopy!r}: allowed {sorted(cat.canopies)}")
+    deployment = args.deployment or next(iter(cat.canopies[args.canopy].deployments))
+    reefing = None
+    if args.reefing or args.cutter_delays:
+        if not (args.reefing and args.cutter_delays):
+            raise ValueError("--reefing and --cutter-delays go together: one cutter delay (s after line stretch) per "
+                             "reefed stage")
+        try:
+            reefing = Reefing(_float_list(args.reefing, "--reefing"), _float_list(args.cutter_delays,
+                                                                                  "--cutter-delays"))
+        except ValueError as exc:
+            raise ValueError(f"--reefing/--cutter-delays: {exc}") from None
+    for name, v in (("--altitude-m", args.altitude_m), ("--airspeed-kt", args.airspeed_kt),
+                    ("--heading-deg", args.heading_deg)):
+        if not math.isfinite(v):
+            raise ValueError(f"{name} {v}: need a finite number")
+    spec = AirdropSpec(canopy=args.canopy, deployment=deployment, load=args.load, load_mass_kg=args.load_mass_kg,
+                       altitude_agl_m=args.altitude_m, airspeed_kt=args.airspeed_kt, heading_deg=args.heading_deg,
+                       release_xy_m=target, reefing=reefing)
+    return spec, weather, target
+
+
+def _cmd_airdrop(args) -> int:
+    import dataclasses
+
+    import numpy as np
+
+    from chute_env.airdrop.carp import solve_carp
+    from chute_env.airdrop.drop import check_spec, fly_airdrop
+    from chute_env.droplog import DROP_LOG_FOLDER
+    from chute_env.fileio import check_output_folder, replace_folder
+
+    spec, weather, target = _airdrop_inputs(args)
+    check_spec(spec, weather)
+    if args.out:
+        check_output_folder(Path(args.out), **DROP_LOG_FOLDER)
+    if args.at_carp:
+        carp = solve_carp(spec, weather, target)
+        spec = dataclasses.replace(spec, release_xy_m=tuple(float(v) for v in carp.release_xy_m))
+    res = fly_airdrop(spec, weather, target_xy=target, rng=np.random.default_rng(args.seed), record=bool(args.out))
+    out = dict(res.summary, release_point_m=list(spec.release_xy_m), target_m=list(target), out=args.out)
+    if args.out:
+        from chute_env.airdrop.log import write_airdrop_log
+        from chute_env.droplog import write_drop_log_files
+
+        with replace_folder(Path(args.out), **DROP_LOG_FOLDER) as tmp:
+            write_airdrop_log(tmp / "log", res, weather, target_xy=target)
+            write_drop_log_files(tmp, {p.name: p.read_text() for p in (tmp / "log").iterdir()})
+            for f in (tmp / "log").iterdir():
+                f.unlink()
+            (tmp / "log").rmdir()
+            if args.rrd:
+                from chute_env.droplog import read_drop_log
+                from chute_env.rerun_log import RrdFile, log_drop_log
+
+                with RrdFile(tmp / Path(args.rrd).name) as f:
+                    log_drop_log(f.rec, read_drop_log(tmp))
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    lbf = 4.4482216152605
+    print(f"chute airdrop: {res.rig.canopy} by {res.rig.deployment}, {res.rig.m_load_kg:.0f} kg load, "
+          f"{spec.altitude_agl_m:.0f} m above the drop zone at {spec.airspeed_kt:.0f} kt")
+    if out["snatch_force_n"] is not None:
+        print(f"  snatch             {out['snatch_force_n'] / 1e3:8.1f} kN ({out['snatch_force_n'] / lbf:,.0f} lb) at "
+              f"{out['snatch_velocity_mps']:.1f} m/s")
+    for k, st in enumerate(out["stages"], 1):
+        print(f"  inflation stage {k}  {st['filling_time_s']:8.2f} s, peak {st['peak_force_n'] / 1e3:.1f} kN "
+              f"(R {st['reefing_ratio_start']:.2f} -> {st['reefing_ratio_end']:.2f})")
+    th = out["forward_throw_m"]
+    print(f"  full open          {out['time_to_full_open_s']:8.2f} s after release, {out['altitude_lost_m']:.0f} m "
+          f"lower, thrown {th['along_track']:.0f} m along and {th['cross_track']:+.0f} m across track")
+    print(f"  touchdown          {out['flight_time_s']:8.1f} s, miss {out['miss_distance_m']:.1f} m "
+          f"({out['descent_model']} descent)")
+    if args.out:
+        print(f"  drop log written to {args.out}/")
+    return 0
+
+
+def _cmd_carp(args) -> int:
+    from chute_env.airdrop.carp import solve_carp
+    from chute_env.airdrop.drop import check_spec
+
+    spec, weather, target = _airdrop_inputs(args)
+    check_spec(spec, weather)
+    sol = solve_carp(spec, weather, target).as_dict()
+    sol.update({"canopy": spec.canopy, "deployment": spec.deployment, "target_m": list(target),
+                "altitude_agl_m": spec.altitude_agl_m, "airspeed_kt": spec.airspeed_kt,
+                "heading_deg": spec.heading_deg})
+    if args.json:
+        print(json.dumps(sol, indent=2))
+        return 0
+    x, y = sol["release_point_m"]
+    fx, fy = sol["full_open_only_release_point_m"]
+    print(f"chute carp: release at ({x:.0f} E, {y:.0f} N) m from the target ({sol['flights']} flights, predicted "
+          f"miss {sol['predicted_miss_m']:.2f} m)")
+    print(f"  full open {sol['time_to_full_open_s']:.1f} s after release, {sol['altitude_lost_m']:.0f} m lower, "
+          f"thrown {sol['forward_throw_m']['total']:.0f} m")
+    print(f"  the full-open-only CARP ({fx:.0f} E, {fy:.0f} N) m is {sol['difference_to_full_open_only_m']:.0f} m off")
+    return 0
+
+
 def _cmd_effects(args) -> int:
     from chute_env.effects import EFFECTS, load_effect_module
 
@@ -517,6 +647,33 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--sonde", help="a sounding of the same place and time: sets the scenario's forecast error")
     w.add_argument("--out", required=True, help="scenario YAML to write")
     w.set_defaults(func=_cmd_forecast)
+
+    def airdrop_options(sp) -> None:
+        sp.add_argument("--canopy", default="g12d", help="catalogue canopy: g12d, g11a, t10, g13 (default g12d)")
+        sp.add_argument("--deployment", choices=["static-line", "pilot-chute", "extraction", "reefed-main"],
+                        help="how it deploys (default: the canopy's first in the catalogue)")
+        sp.add_argument("--load", help="catalogue load (default: the canopy's or the deployment's)")
+        sp.add_argument("--load-mass-kg", type=float_in(1.0, 50_000.0), help="load mass (default: the catalogue's)")
+        sp.add_argument("--altitude-m", type=float, default=1500.0, help="release height above the drop zone (m)")
+        sp.add_argument("--airspeed-kt", type=float, default=130.0, help="aircraft airspeed (kt, default 130)")
+        sp.add_argument("--heading-deg", type=float, default=0.0, help="aircraft heading (deg from north)")
+        sp.add_argument("--reefing", metavar="R1,R2,...", help="reefed stages: ratios D_p/D_pmax, increasing")
+        sp.add_argument("--cutter-delays", metavar="T1,T2,...", help="reefing cutters: s after line stretch")
+        sp.add_argument("--scenario", help="take wind, drop zone, atmosphere and turbulence from a scenario")
+        sp.add_argument("--json", action="store_true")
+
+    a = add("airdrop", help="the whole airdrop from the aircraft ramp: snatch, inflation, opening force, throw, "
+            "then the descent")
+    airdrop_options(a)
+    a.add_argument("--at-carp", action="store_true", help="release at the computed air release point")
+    a.add_argument("--seed", type=SEED, default=0, help="turbulence seed of the descent")
+    a.add_argument("--out", help="drop-log folder to write (replaced whole), every phase")
+    a.add_argument("--rrd", help="with --out: also a Rerun recording (inside the folder)")
+    a.set_defaults(func=_cmd_airdrop)
+
+    c = add("carp", help="computed air release point of a whole airdrop (throw and height loss included)")
+    airdrop_options(c)
+    c.set_defaults(func=_cmd_carp)
 
     f = add("effects", help="the effect library (names, parameters, bounds, units)")
     f.add_argument("--json", action="store_true")

@@ -27,7 +27,11 @@ MAX_META_BYTES = 10_000_000
 DROP_LOG_FOLDER = {"marker": "meta.json", "what": "a drop-log folder"}
 TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "p", "q", "r",
                       "l1", "l2", "l3", "l4", "action")
-OPTIONAL_COLUMNS = ("wx", "wy", "wz")  # true wind at the system (simulated logs only), m/s ENU
+# True wind at the system (simulated logs only, m/s ENU); for a whole airdrop (chute airdrop) also the phase (code
+# in meta "phases": 0 separation, 1 deployment, 2 inflation, 3 descent), the riser force on the load (N) and the
+# canopy's projected diameter (m).
+OPTIONAL_COLUMNS = ("wx", "wy", "wz", "phase", "force_n", "canopy_diameter_m")
+HELD_COLUMNS = ("action", "phase")  # integer codes: held from their last change, never interpolated
 WIND_COLUMNS = ("z", "wx", "wy")
 WIND_OPTIONAL_COLUMNS = ("pressure_pa", "temperature_k", "rh")  # a sounding's thermodynamics, where it has them
 # Plausible ranges per column; a value outside is an error naming file, line and column.
@@ -38,6 +42,7 @@ COLUMN_RANGES = {
     "yaw": (-math.pi - 1e-6, math.pi + 1e-6), "p": (-50.0, 50.0), "q": (-50.0, 50.0), "r": (-50.0, 50.0),
     "l1": (-0.01, 1.01), "l2": (-0.01, 1.01), "l3": (-0.01, 1.01), "l4": (-0.01, 1.01), "action": (0, 8),
     "wx": (-100.0, 100.0), "wy": (-100.0, 100.0), "wz": (-100.0, 100.0),
+    "phase": (0, 3), "force_n": (-1e7, 1e7), "canopy_diameter_m": (0.0, 200.0),
     "pressure_pa": (100.0, 120000.0), "temperature_k": (150.0, 350.0), "rh": (0.0, 1.05),
 }
 
@@ -64,7 +69,7 @@ def _csv_text(columns: dict[str, np.ndarray], names) -> str:
         cells = []
         for c, a in zip(names, arrays, strict=True):
             v = a[i]
-            if c == "action":
+            if c in HELD_COLUMNS:
                 cells.append("" if not np.isfinite(v) else str(int(v)))
             else:
                 cells.append("" if not np.isfinite(v) else f"{float(v):.9g}")
@@ -286,7 +291,7 @@ def resample_at(columns: dict[str, np.ndarray], grid: np.ndarray) -> dict[str, n
     for c, v in columns.items():
         if c == "t" or np.ndim(v) != 1:
             continue
-        if c == "action":
+        if c in HELD_COLUMNS:
             out[c] = v[np.clip(np.searchsorted(t, grid, side="right") - 1, 0, len(t) - 1)]
         elif c in ("roll", "yaw"):
             out[c] = np.angle(np.exp(1j * np.interp(grid, t, np.unwrap(v))))
