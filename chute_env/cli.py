@@ -1,5 +1,5 @@
-"""The ``chute`` command line: demo, model, simulate, replay, validate, eval, train, synth-drop, effects, sysid,
-bench.
+"""The ``chute`` command line: demo, model, simulate, replay, validate, validate-airdrop, airdrop, carp, eval,
+sweep, train, synth-drop, import-log, forecast, effects, sysid, bench.
 
 Every subcommand that prints JSON keeps its keys stable (a public contract); new keys are added, never renamed.
 
@@ -159,6 +159,14 @@ def _cmd_validate(args) -> int:
     cyc = ", ".join(f"{y:+.1f}" for y in r["yaw_per_transition_of_vent_refill_cycles_deg"])
     print(f"yaw of each transition of vent/refill cycles (riser 1 vented): {cyc} deg")
     print(f"drive ratio one riser {r['drive_one_riser']['ratio']:.3f}, two risers {r['drive_two_risers']['ratio']:.3f}")
+    return 0
+
+
+def _cmd_validate_airdrop(args) -> int:
+    from chute_env.eval.airdrop_validation import report_markdown, validate_airdrop
+
+    rep = validate_airdrop()
+    print(json.dumps(rep, indent=2) if args.json else report_markdown(rep), end="" if not args.json else "\n")
     return 0
 
 
@@ -587,6 +595,11 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--drops", type=int_at_least(1), default=16,
                    help="Monte Carlo drops for the attitude spectra (default 16)")
     v.set_defaults(func=_cmd_validate)
+
+    va = add("validate-airdrop", help="the airdrop phases against Heinrich et al. (1973) Sec. IV.C, Knacke and "
+             "Pflanz (a report)")
+    va.add_argument("--json", action="store_true")
+    va.set_defaults(func=_cmd_validate_airdrop)
 
     e = add("eval", help="run the seeded landing benchmark of a suite")
     e.add_argument("--suite", default="standard", help=f"suite name ({', '.join(available('eval'))}) or YAML "
