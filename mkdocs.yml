@@ -13,8 +13,10 @@ nav:
       - LandingCalm-v0: envs/landing_calm.md
       - Landing-v0: envs/landing.md
       - LandingGusty-v0: envs/landing_gusty.md
+      - Aircraft-v0: envs/aircraft.md
       - Common reference: envs/reference.md
   - The model: model.md
+  - The whole airdrop: airdrop.md
   - Drop-log format: drop-log.md
   - Benchmark: benchmark.md
   - Training: training.md

@@ -21,12 +21,14 @@ from chute_env.wind import WindProfile
 
 @dataclass
 class Episode:
-    """One drop: its setup (truth), the forecast the controller is given, and the target (m, ENU)."""
+    """One drop: its setup (truth), the forecast the controller is given, and the target (m, ENU); for a release
+    from the aircraft, the opening's summary (chute_env.airdrop.drop.opening_summary)."""
 
     setup: DropSetup
     forecast: WindProfile
     target_xy: np.ndarray
     scenario: Scenario
+    airdrop: dict | None = None
 
 
 def carp_offset(system: SystemParams, wind: WindProfile, *, z_ground_msl: float, altitude_agl_m: float,
@@ -110,6 +112,9 @@ def sample_episode(scenario: Scenario, rng: np.random.Generator) -> Episode:
     forecast = forecast_profile(truth, sc.forecast, rng, z_lo=dz.elevation_m, z_hi=top)
     thermals = sample_thermals(sc.thermals, rng, target)
     start = target + np.asarray(rel.offset_m, dtype=float)
+    if rel.phase == "aircraft":
+        setup, summary = _from_aircraft(sc, truth, forecast, target, start, thermals, rng)
+        return Episode(setup, forecast, target, sc, airdrop=summary)
     if rel.at_carp:
         start = start - carp_offset(sc.system, forecast, z_ground_msl=dz.elevation_m, altitude_agl_m=rel.altitude_agl_m,
                                     temperature_offset_k=sc.atmosphere.temperature_offset_k,
@@ -124,6 +129,35 @@ def sample_episode(scenario: Scenario, rng: np.random.Generator) -> Episode:
         turbulence_model=sc.turbulence.model, rng=rng, thermals=thermals,
     )
     return Episode(setup, forecast, target, sc)
+
+
+def _from_aircraft(sc: Scenario, truth: WindProfile, forecast: WindProfile, target: np.ndarray, start: np.ndarray,
+                   thermals, rng: np.random.Generator) -> tuple[DropSetup, dict]:
+    """A release from the aircraft: the CARP of the whole drop planned on the forecast (plus the offset), the
+    opening flown in the true wind, and the 6-DoF drop handed its full-open state."""
+    import dataclasses
+
+    from chute_env.airdrop.carp import solve_carp
+    from chute_env.airdrop.catalogue import KT
+    from chute_env.airdrop.drop import AirdropSpec, Weather, air_of, check_spec, descent_setup, opening_summary
+    from chute_env.airdrop.opening import Release, open_canopy
+
+    rel, dz = sc.release, sc.drop_zone
+    spec = AirdropSpec(canopy="g12d", deployment=rel.deployment, load_mass_kg=sc.system.masses.payload_kg,
+                       altitude_agl_m=rel.altitude_agl_m, airspeed_kt=rel.airspeed_kt, heading_deg=rel.heading_deg)
+    weather = Weather(wind=truth, z_ground_msl=dz.elevation_m, temperature_offset_k=sc.atmosphere.temperature_offset_k,
+                      atmosphere=sc.atmosphere.model, turbulence=sc.turbulence.severity,
+                      turbulence_scale=sc.turbulence.intensity_scale, turbulence_model=sc.turbulence.model)
+    rig = check_spec(spec, weather)
+    if rel.at_carp:
+        start = start - target + solve_carp(spec, dataclasses.replace(weather, wind=forecast), target).release_xy_m
+    z_release = dz.elevation_m + rel.altitude_agl_m
+    ramp = Release(np.array([start[0], start[1], z_release]), rel.airspeed_kt * KT, math.radians(rel.heading_deg))
+    air = air_of(weather, z_release)
+    op = open_canopy(rig, ramp, air, z_ground_msl=dz.elevation_m)
+    summary = opening_summary(op, ramp, air)
+    summary["release_point_m"] = start.tolist()
+    return descent_setup(op, weather, system=sc.system, rng=rng, thermals=thermals), summary
 
 
 def build_setup(scenario: Scenario, rng: np.random.Generator) -> DropSetup:

@@ -79,8 +79,16 @@ class WindConfig(_Frozen):
 
 
 class ReleaseConfig(_Frozen):
-    """Release (full inflation). With ``at_carp`` the offset is from the computed air release point."""
+    """Release. ``phase: full_open`` (the default) starts the drop fully inflated in steady descent at the release
+    point, heading ``heading_deg``; ``phase: aircraft`` starts it at the aircraft's ramp (airspeed, heading of the
+    track, altitude): separation, deployment and inflation of a G-12D (chute_env.airdrop) are flown in the true
+    wind before the episode's first decision, which comes at full open. With ``at_carp`` the offset is from the
+    computed air release point (for ``aircraft``, the CARP of the whole drop, its throw and height loss included)."""
 
+    phase: Literal["full_open", "aircraft"] = "full_open"
+    airspeed_kt: float = Field(130.0, ge=90.0, le=160.0, description="aircraft airspeed (phase aircraft)")
+    deployment: Literal["pilot-chute", "extraction"] = Field("pilot-chute", description="how the G-12D deploys "
+                                                              "(phase aircraft)")
     altitude_agl_m: float = Field(1500.0, ge=50.0, le=10000.0)
     at_carp: bool = True
     offset_m: tuple[float, float] = (0.0, 0.0)  # (east, north) m, each within +-MAX_OFFSET_M

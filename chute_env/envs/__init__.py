@@ -5,6 +5,7 @@
 | ``chute_env/LandingCalm-v0`` | ``landing_calm`` | no wind; release, payload, air, drop zone |
 | ``chute_env/Landing-v0`` | ``landing`` | + sheared veering wind, light turbulence, forecast error |
 | ``chute_env/LandingGusty-v0`` | ``landing_gusty`` | + moderate turbulence, larger forecast error, thermals |
+| ``chute_env/Aircraft-v0`` | ``aircraft`` | Landing-v0 released from the aircraft ramp; starts at full open |
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ LEVELS = {
     "chute_env/LandingCalm-v0": "landing_calm",
     "chute_env/Landing-v0": "landing",
     "chute_env/LandingGusty-v0": "landing_gusty",
+    "chute_env/Aircraft-v0": "aircraft",
 }
 
 

@@ -91,9 +91,17 @@ class LandingCore:
         z0 = float(ep.forecast.z_msl[0])
         z = z0 + spacing * np.arange(max(n, len(ep.forecast.z_msl)))  # the forecast's own grid (np.arange's formula)
         z[:len(ep.forecast.z_msl)] = ep.forecast.z_msl
-        return {"forecast_wind": {"z_msl": z, "w_xy": ep.forecast(z)[:, :2]},
+        info = {"forecast_wind": {"z_msl": z, "w_xy": ep.forecast(z)[:, :2]},
                 "temperature_offset_k": ep.setup.temperature_offset_k, "z_ground_msl": ep.setup.z_ground_msl,
                 "target_m": ep.target_xy.copy(), "payload_mass_kg": ep.setup.system.masses.payload_kg}
+        if ep.airdrop is not None:  # a release from the aircraft: the episode begins at full open
+            a = ep.airdrop
+            info["airdrop"] = {"release_point_m": np.asarray(a["release_point_m"]),
+                               "time_to_full_open_s": a["time_to_full_open_s"],
+                               "altitude_lost_m": a["altitude_lost_m"],
+                               "forward_throw_m": a["forward_throw_m"]["total"],
+                               "peak_opening_force_n": a["peak_opening_force_n"]}
+        return info
 
     def _noisy(self, i: int, row: np.ndarray) -> np.ndarray:
         if self.noise_std.any():
