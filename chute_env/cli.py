@@ -462,7 +462,7 @@ def _cmd_airdrop(args) -> int:
                 from chute_env.droplog import read_drop_log
                 from chute_env.rerun_log import RrdFile, log_drop_log
 
-                with RrdFile(tmp / Path(args.rrd).name) as f:
+                with RrdFile(tmp / Path(args.rrd).name, airdrop=True) as f:
                     log_drop_log(f.rec, read_drop_log(tmp))
     if args.json:
         print(json.dumps(out, indent=2))

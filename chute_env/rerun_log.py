@@ -11,9 +11,12 @@ Layout (world = ENU metres, x east and y north of the target, z above the drop-z
     <drop>/system/payload             the A-22 container
     <drop>/air_velocity, <drop>/wind  arrows at O (m/s, drawn 5 s long)
     <drop>/predicted_landing          point, when the log has pred_x / pred_y columns
-    <drop>/events                     text: release, each command change, touchdown with the miss
+    <drop>/events                     text: release, each command change, touchdown with the miss; for a whole
+                                      airdrop also each phase, the snatch, stage peaks, cutters and full open
     <drop>/plots/<name>               scalars: altitude_agl, descent_rate, distance_to_target, l1..l4, action,
-                                      alpha_sp_deg, roll_deg, pitch_deg, yaw_deg, wind_x, wind_y
+                                      alpha_sp_deg, roll_deg, pitch_deg, yaw_deg, wind_x, wind_y; for a whole
+                                      airdrop also opening_force_kn and phase (the canopy mesh then grows with
+                                      the log's canopy_diameter_m)
 All time-varying data is on the ``sim_time`` timeline and sent columnar (one call per entity).
 Input is the drop-log column set (docs/drop-log.md), so simulated and measured drops log the same way.
 """
@@ -34,7 +37,8 @@ from chute_env.mass_properties import compute_mass_properties
 from chute_env.params import SystemParams
 
 PLOTS = ("altitude_agl", "descent_rate", "distance_to_target", "l1", "l2", "l3", "l4", "action", "alpha_sp_deg",
-         "roll_deg", "pitch_deg", "yaw_deg", "wind_x", "wind_y")
+         "roll_deg", "pitch_deg", "yaw_deg", "wind_x", "wind_y", "opening_force_kn", "phase")
+PHASE_NAMES = ("separation", "deployment", "inflation", "descent")  # the drop log's phase codes
 PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
 
 
@@ -46,8 +50,9 @@ def _rr():
     return rr
 
 
-def blueprint(prefixes: Sequence[str], *, plots: bool = True):
-    """3-D view, a top view and the main plots, so a file opens ready to read."""
+def blueprint(prefixes: Sequence[str], *, plots: bool = True, airdrop: bool = False):
+    """3-D view, a top view and the main plots (with the opening force for a whole airdrop), so a file opens
+    ready to read."""
     import rerun.blueprint as rrb
 
     top = rrb.Spatial3DView(name="top view", origin="/", eye_controls=rrb.EyeControls3D(
@@ -61,6 +66,9 @@ def blueprint(prefixes: Sequence[str], *, plots: bool = True):
     attitude = rrb.TimeSeriesView(name="attitude (deg)",
                                   contents=[f"/{p}/plots/{k}" for p in prefixes
                                             for k in ("roll_deg", "pitch_deg", "alpha_sp_deg")])
+    if airdrop:
+        plot_views.insert(0, rrb.TimeSeriesView(name="opening force (kN) and phase", contents=[
+            f"/{p}/plots/{k}" for p in prefixes for k in ("opening_force_kn", "phase")]))
     return rrb.Blueprint(rrb.Horizontal(
         rrb.Vertical(rrb.Spatial3DView(name="3-D", origin="/"), top),
         rrb.Vertical(*plot_views, risers, attitude),
@@ -72,12 +80,12 @@ class RrdFile:
     """A recording written to ``path`` atomically: data goes to a temporary file, renamed when closed."""
 
     def __init__(self, path: str | Path, prefixes: Sequence[str] = ("drop",), app_id: str = "chute_env",
-                 plots: bool = True) -> None:
+                 plots: bool = True, airdrop: bool = False) -> None:
         rr = _rr()
         self.path = Path(path)
         self._tmp = temp_beside(self.path, suffix=".rrd")
         self.rec = rr.RecordingStream(app_id)
-        self.rec.save(str(self._tmp), default_blueprint=blueprint(prefixes, plots=plots))
+        self.rec.save(str(self._tmp), default_blueprint=blueprint(prefixes, plots=plots, airdrop=airdrop))
         log_static_scene(self.rec)
 
     def close(self) -> Path:
@@ -143,7 +151,7 @@ def _system_geometry(system: SystemParams) -> dict:
             ang = psi[k] + math.radians(d)
             lines.append([[r_p * math.cos(ang), r_p * math.sin(ang), 0.0], tops[k]])
     return {"verts": verts, "tri": np.array(tri), "lines": np.array(lines),
-            "risers": np.stack([tops, corners], axis=1), "payload_z": mp.components[3].z_m, "a": a}
+            "risers": np.stack([tops, corners], axis=1), "payload_z": mp.components[3].z_m, "a": a, "r_p": r_p}
 
 
 def _riser_colors(l: np.ndarray) -> np.ndarray:
@@ -153,8 +161,9 @@ def _riser_colors(l: np.ndarray) -> np.ndarray:
 
 
 def log_drop(rec, cols: dict, *, z_ground: float, system: SystemParams | None = None, prefix: str = "drop",
-             color=None, wind_profile=None, miss_m: float | None = None) -> None:
-    """Log one drop given drop-log columns (t, x, y, z, ... as in docs/drop-log.md; x/y from the target)."""
+             color=None, wind_profile=None, miss_m: float | None = None, events=None) -> None:
+    """Log one drop given drop-log columns (t, x, y, z, ... as in docs/drop-log.md; x/y from the target);
+    ``events``: a whole airdrop's meta events ({t_s, event, value})."""
     rr = _rr()
     system = system or SystemParams.default()
     color = color or PALETTE[0]
@@ -180,7 +189,17 @@ def log_drop(rec, cols: dict, *, z_ground: float, system: SystemParams | None = 
     if "pred_x" in cols and "pred_y" in cols:
         p = np.stack([cols["pred_x"], cols["pred_y"], np.zeros(len(t))], axis=1)
         rec.send_columns(f"{prefix}/predicted_landing", indexes=times, columns=rr.Points3D.columns(positions=p))
-    _log_events(rec, prefix, t, cols, miss_m)
+    if "force_n" in cols:
+        _scalars(rec, f"{prefix}/plots/opening_force_kn", t, np.asarray(cols["force_n"], dtype=float) / 1e3)
+    if "phase" in cols:
+        _scalars(rec, f"{prefix}/plots/phase", t, np.asarray(cols["phase"], dtype=float))
+    if att is not None and "canopy_diameter_m" in cols:  # the canopy grows through inflation
+        d = np.asarray(cols["canopy_diameter_m"], dtype=float)
+        m = np.isfinite(d)
+        scale = np.clip(d[m] / (2.0 * geo["r_p"]), 0.02, 2.0)
+        rec.send_columns(f"{prefix}/system/canopy", indexes=[rr.TimeColumn("sim_time", duration=t[m])],
+                         columns=rr.Transform3D.columns(scale=np.repeat(scale[:, None], 3, axis=1)))
+    _log_events(rec, prefix, t, cols, miss_m, events)
 
 
 def _scalars(rec, path: str, t: np.ndarray, v: np.ndarray) -> None:
@@ -192,9 +211,24 @@ def _scalars(rec, path: str, t: np.ndarray, v: np.ndarray) -> None:
                          columns=rr.Scalars.columns(scalars=v[m]))
 
 
-def _log_events(rec, prefix: str, t: np.ndarray, cols: dict, miss_m: float | None) -> None:
+def _log_events(rec, prefix: str, t: np.ndarray, cols: dict, miss_m: float | None, events=None) -> None:
     rr = _rr()
-    times, texts = [t[0]], ["release (full inflation)"]
+    airdrop = "phase" in cols
+    times, texts = [t[0]], ["release from the aircraft" if airdrop else "release (full inflation)"]
+    if airdrop:
+        ph = np.asarray(cols["phase"], dtype=float)
+        for i in np.flatnonzero(np.isfinite(ph[1:]) & (np.diff(ph) != 0)) + 1:
+            if 0 <= int(ph[i]) < len(PHASE_NAMES):
+                times.append(t[i])
+                texts.append(f"phase: {PHASE_NAMES[int(ph[i])]}")
+        for e in events or []:
+            if not (isinstance(e, dict) and isinstance(e.get("t_s"), (int, float)) and isinstance(e.get("event"), str)):
+                continue  # a hand-edited meta: show what is well formed
+            v = e.get("value") if isinstance(e.get("value"), (int, float)) else None
+            unit = f" ({v / 1e3:.1f} kN)" if v is not None and ("force" in e["event"] or e["event"] == "snatch") \
+                else ""
+            times.append(float(e["t_s"]))
+            texts.append(e["event"] + unit)
     if "action" in cols:
         a = np.asarray(cols["action"], dtype=float)
         _scalars(rec, f"{prefix}/plots/action", t, a)
@@ -204,8 +238,9 @@ def _log_events(rec, prefix: str, t: np.ndarray, cols: dict, miss_m: float | Non
         texts += [f"command {int(a[i - 1])} -> {int(a[i])}" for i in idx]
     times.append(t[-1])
     texts.append("touchdown" + (f", miss {miss_m:.1f} m" if miss_m is not None else ""))
-    rec.send_columns(f"{prefix}/events", indexes=[rr.TimeColumn("sim_time", duration=np.array(times))],
-                     columns=rr.TextLog.columns(text=texts))
+    order = np.argsort(np.asarray(times, dtype=float), kind="stable")
+    rec.send_columns(f"{prefix}/events", indexes=[rr.TimeColumn("sim_time", duration=np.asarray(times)[order])],
+                     columns=rr.TextLog.columns(text=[texts[k] for k in order]))
 
 
 def _log_attitude(rec, prefix: str, cols: dict, t, pos, ok, att, geo: dict, color, z_ground: float,
@@ -334,7 +369,8 @@ def log_drop_log(rec, log, *, prefix: str = "drop", color=None) -> None:
         wind = WindProfile(log.wind["z"], np.stack([log.wind["wx"], log.wind["wy"]], axis=1))
     miss = (meta.get("summary") or {}).get("miss_distance_m")
     log_drop(rec, log.trajectory, z_ground=float(meta.get("drop_zone_elevation_m", 0.0)),
-             system=system_from_meta(meta), prefix=prefix, color=color, wind_profile=wind, miss_m=miss)
+             system=system_from_meta(meta), prefix=prefix, color=color, wind_profile=wind, miss_m=miss,
+             events=meta.get("events") if isinstance(meta.get("events"), list) else None)
 
 
 class EpisodeRecorder:

@@ -137,3 +137,25 @@ def test_eval_rrd(tmp_path):
     assert "/eval/landing_calm/heuristic/seed_3/system" in ents
     assert "/eval/landing_calm/heuristic/seed_4/trail" in ents
     assert ents["/eval/landing_calm/heuristic/touchdowns"][0] == 1
+
+
+def test_airdrop_recording_shows_the_phases(tmp_path, capsys):
+    """chute airdrop --rrd: the opening force plot, the phase plot, the canopy scaled through inflation, and the
+    phases, the snatch and full open as events, in time order."""
+    out = tmp_path / "drop"
+    assert main(["airdrop", "--altitude-m", "400", "--out", str(out), "--rrd", "drop.rrd", "--json"]) == 0
+    capsys.readouterr()
+    ents = read_entities(out / "drop.rrd")
+    assert "/drop/plots/opening_force_kn" in ents and "/drop/plots/phase" in ents
+    force = np.array(_column(ents["/drop/plots/opening_force_kn"][1], "scalars"), dtype=float).ravel()
+    assert 30.0 < force.max() < 80.0  # kN: a G-12D's opening
+    batches = [b for b in ents["/drop/system/canopy"][1] if any(n.endswith("scale") for n in b.schema.names)]
+    scale = np.array(_column(batches, "scale"), dtype=float).reshape(-1, 3)
+    assert scale[:, 0].min() < 0.1 and scale[-1, 0] == pytest.approx(scale[:, 0].max())
+    texts = [str(x) for x in _column(ents["/drop/events"][1], "text")]
+    joined = " ".join(texts)
+    assert "release from the aircraft" in texts[0]
+    for word in ("phase: deployment", "snatch", "phase: inflation", "peak opening force", "full open",
+                 "phase: descent", "touchdown"):
+        assert word in joined, word
+    assert joined.index("snatch") < joined.index("full open") < joined.index("touchdown")
