@@ -1,4 +1,5 @@
-"""Speed of the simulator: one whole default drop, and physics steps per second for a batch.
+"""Speed of the simulator: one whole default drop, physics steps per second for a batch, and one whole airdrop
+from the aircraft ramp to touchdown.
 
 A benchmark measures; it asserts nothing. ``chute bench --json`` prints the figures.
 """
@@ -29,6 +30,37 @@ def time_single_drop(repeats: int = 3) -> tuple[float, float]:
         best = min(best, time.perf_counter() - t0)
         flight = float(sim.t[0])
     return best, flight
+
+
+def time_airdrop(repeats: int = 3) -> dict:
+    """Best wall time (s) of whole airdrops from the ramp to touchdown at 1,500 m AGL and 130 kt (no recording): a
+    G-12D by pilot chute with the 6-DoF descent, a G-11A by extraction with the point-mass descent, and the
+    opening alone (phases 1-3) of the G-12D."""
+    from chute_env.airdrop.drop import AirdropSpec, Weather, air_of, fly_airdrop
+    from chute_env.airdrop.opening import Release, open_canopy
+
+    specs = {"g12d_pilot_chute": AirdropSpec("g12d", "pilot-chute"),
+             "g11a_extraction": AirdropSpec("g11a", "extraction", load_mass_kg=1588.0)}
+    out = {}
+    for name, spec in specs.items():
+        fly_airdrop(spec, record=False)  # compile / warm up
+        best = np.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            res = fly_airdrop(spec, record=False)
+            best = min(best, time.perf_counter() - t0)
+        out[f"airdrop_{name}_wall_s"] = best
+        out[f"airdrop_{name}_flight_s"] = res.summary["flight_time_s"]
+    spec, weather = specs["g12d_pilot_chute"], Weather()
+    rig, air = spec.rigging(), air_of(weather, spec.altitude_agl_m)
+    rel = Release(np.array([0.0, 0.0, spec.altitude_agl_m]), spec.airspeed_kt * 1852.0 / 3600.0, 0.0)
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        open_canopy(rig, rel, air)
+        best = min(best, time.perf_counter() - t0)
+    out["airdrop_opening_wall_s"] = best
+    return out
 
 
 def time_batch(batch_size: int, seconds: float, repeats: int = 3) -> float:
@@ -67,11 +99,14 @@ def run_bench(batch_size: int = 1024, batch_seconds: float = 20.0, repeats: int 
     say(f"timing one whole default drop ({repeats} repeats after a warm-up) ...")
     wall, flight = time_single_drop(repeats)
     say(f"timing {batch_size} drops for {batch_seconds:g} s of flight ({repeats} repeats after a warm-up) ...")
+    steps = time_batch(batch_size, batch_seconds, repeats)
+    say(f"timing whole airdrops from the ramp ({repeats} repeats after a warm-up) ...")
     return {
         "single_drop_wall_s": wall,
         "single_drop_flight_s": flight,
         "realtime_factor": flight / wall,
-        "batched_physics_steps_per_s": time_batch(batch_size, batch_seconds, repeats),
+        "batched_physics_steps_per_s": steps,
         "batch_size": batch_size,
         "threads": numba.get_num_threads(),
+        **time_airdrop(repeats),
     }
