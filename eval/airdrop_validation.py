@@ -73,6 +73,16 @@ DRIVERS = {
 }
 
 
+# Figures the lost constants were chosen on (docs/airdrop.md): each filling-time constant on one figure, the
+# reefing ratios and the inflow slope on the reefed stage times, the line-stow restraint on the three snatch forces
+# together. Every other figure is a check.
+FITTED = {(0, "filling_time_s"): "chosen on (extended-skirt inflow ratio)",
+          (2, "filling_time_s"): "chosen on (flat-circular inflow ratio)",
+          (3, "filling_time_s"): "chosen on (reefing ratios, inflow slope)",
+          (1, "snatch_force_lb"): "one constant on three", (2, "snatch_force_lb"): "one constant on three",
+          (3, "snatch_force_lb"): "one constant on three"}
+
+
 def oscillation_period(descent: dict) -> float | None:
     """Mean period (s) between successive maxima of the descent's pitch; None without two maxima."""
     if "pitch" not in descent:
@@ -102,7 +112,7 @@ def sample_results() -> list[dict]:
     """Each Sec. IV.C run flown as the report did (standard atmosphere, still air): rows of figure, report value,
     model value, ratio, within the tolerance, and the rebuilt equation that drives it."""
     rows = []
-    for case in CASES:
+    for n_case, case in enumerate(CASES):
         res = fly_airdrop(AirdropSpec(**case["spec"]), Weather())
         got = _measured(res)
         for key, ref in case["ref"].items():
@@ -115,7 +125,7 @@ def sample_results() -> list[dict]:
                 ratio = None if v is None else v / r
                 rows.append({"case": case["name"], "figure": label, "report": r, "model": v, "ratio": ratio,
                              "within": ratio is not None and abs(ratio - 1.0) <= TOLERANCE,
-                             "driven_by": DRIVERS[key]})
+                             "role": FITTED.get((n_case, key), "check"), "driven_by": DRIVERS[key]})
     return rows
 
 
@@ -131,15 +141,19 @@ def knacke_fill_constant(canopy: str, speed_mps: float = 60.0, altitude_m: float
     return t_f * speed_mps / rig.d0_m
 
 
+def _unreefed_runs():
+    """(case, result) of the sample cases that inflate in one stage from zero."""
+    for case in CASES:
+        spec = AirdropSpec(**case["spec"])
+        if spec.reefing is None and spec.deployment != "reefed-main":
+            yield case, fly_airdrop(spec, Weather(), record=False)
+
+
 def knacke_check() -> list[dict]:
     """Knacke's t_f = 8 D0 / v_s against the model's and the report's filling time, for the unreefed flat circular
     and extended-skirt sample cases (v_s: the snatch speed, or the speed at static-line stretch)."""
     rows = []
-    for case in CASES:
-        spec = AirdropSpec(**case["spec"])
-        if spec.reefing is not None or spec.deployment == "reefed-main":
-            continue
-        res = fly_airdrop(spec, Weather(), record=False)
+    for case, res in _unreefed_runs():
         v_s = res.opening.snatch_velocity_mps
         if math.isnan(v_s):
             v_s = float(np.linalg.norm(res.opening.phases[-1].trace[0, 4:7]))
@@ -167,11 +181,7 @@ def pflanz_check() -> list[dict]:
     """For every unreefed sample case: the model's peak over q_s (C_D S)_0 against X_1 and C_x X_1, with q_s and v_s
     at the start of inflation and the model's own t_f."""
     rows = []
-    for case in CASES:
-        spec = AirdropSpec(**case["spec"])
-        if spec.reefing is not None or spec.deployment == "reefed-main":
-            continue
-        res = fly_airdrop(spec, Weather(), record=False)
+    for case, res in _unreefed_runs():
         st = res.opening.stages[0]
         infl = res.opening.phases[-1].trace
         v_s = float(np.linalg.norm(infl[0, 4:7]))
@@ -201,12 +211,13 @@ def validate_airdrop() -> dict:
 
 
 def report_markdown(rep: dict) -> str:
-    lines = ["| case | figure | report | model | ratio | within 15 % | driven by |", "|---|---|---|---|---|---|---|"]
+    lines = ["| case | figure | report | model | ratio | within 15 % | role | driven by |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rep["sample_results"]:
         model = "-" if r["model"] is None else f"{r['model']:,.2f}"
         ratio = "-" if r["ratio"] is None else f"{r['ratio']:.3f}"
         lines.append(f"| {r['case']} | {r['figure']} | {r['report']:,.2f} | {model} | {ratio} | "
-                     f"{'yes' if r['within'] else 'NO'} | {r['driven_by']} |")
+                     f"{'yes' if r['within'] else 'NO'} | {r['role']} | {r['driven_by']} |")
     lines += ["", "| case | v_s (m/s) | Knacke 8 D0/v_s (s) | model t_f (s) | report t_ff (s) | model / Knacke |",
               "|---|---|---|---|---|---|"]
     for r in rep["knacke"]:

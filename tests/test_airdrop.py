@@ -297,3 +297,24 @@ def test_point_mass_kernels_agree_with_scipy():
     ref = solve_ivp(rhs, (0.0, 8.0), np.concatenate([p0, v0]), method="DOP853", rtol=1e-11, atol=1e-9).y[:, -1]
     assert t == pytest.approx(8.0)
     assert np.allclose(p, ref[:3], atol=1e-3) and np.allclose(v, ref[3:], atol=1e-4)
+
+
+def test_aircraft_scenario_episodes_start_at_full_open():
+    """release.phase aircraft: the episode's first observation is the full-open state of an opening flown from the
+    CARP of the whole drop; the same seed gives the same episode; the clock starts at full open."""
+    import gymnasium as gym
+
+    from chute_env.episodes import sample_episode
+    from chute_env.scenario import load_scenario
+
+    env = gym.make("chute_env/Aircraft-v0")
+    obs, info = env.reset(seed=11)
+    a = info["airdrop"]
+    assert 3.0 < a["time_to_full_open_s"] < 8.0 and 20.0 < a["altitude_lost_m"] < 150.0
+    obs2, info2 = env.reset(seed=11)
+    assert np.array_equal(obs, obs2) and info2["airdrop"]["release_point_m"].tolist() == a["release_point_m"].tolist()
+    env.close()
+    ep = sample_episode(load_scenario("aircraft"), np.random.default_rng(4))
+    assert ep.setup.t0_s == pytest.approx(ep.airdrop["time_to_full_open_s"])
+    assert np.allclose(ep.setup.velocity_u, ep.airdrop["full_open"]["velocity_mps"])
+    assert np.linalg.norm(ep.setup.velocity_u[:2] - ep.setup.wind(ep.setup.release_u[2])[:2]) > 3.0  # still moving

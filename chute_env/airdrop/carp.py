@@ -57,8 +57,8 @@ class CarpSolution:
 
 def drift_to_ground(spec: AirdropSpec, weather: Weather, dz: float = 5.0) -> np.ndarray:
     """Horizontal drift (m) of a drop released fully open at the aircraft's altitude and descending at its steady
-    rate: sum of w(z) dz / V_d(z) (the full-open-only CARP's offset, as :func:`chute_env.episodes.carp_offset`)."""
-    from chute_env.episodes import carp_offset
+    rate: sum of w(z) dz / V_d(z) (the full-open-only CARP's offset, as :func:`chute_env.drift.carp_offset`)."""
+    from chute_env.drift import carp_offset
     from chute_env.params import SystemParams
 
     rig = spec.rigging()

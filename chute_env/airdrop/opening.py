@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from chute_env.airdrop import pointmass as pm
-from chute_env.airdrop.catalogue import Rigging
+from chute_env.airdrop.catalogue import FT, Rigging, load_catalogue
 from chute_env.atmosphere import air_density
 from chute_env.wind import WindProfile
 
@@ -144,8 +144,6 @@ def separate(rig: Rigging, rel: Release, air: Air) -> tuple[PhaseRecord, float, 
     it leaves the ramp at its own airspeed (the main deploys at once). Reefed-main extraction: the same with the
     reefed main as the extraction chute, which then stays on until the reefing line is cut.
     Returns (record, t, p, v) at the end of the phase."""
-    from chute_env.airdrop.catalogue import FT, load_catalogue
-
     ac_p, ac_v = _aircraft(rel, air)
     heading = rel.air_velocity() / rel.airspeed_mps
     if rig.deployment in ("static-line", "pilot-chute"):
@@ -161,8 +159,7 @@ def separate(rig: Rigging, rel: Release, air: Air) -> tuple[PhaseRecord, float, 
     # the floor moves with the aircraft: the load's distance along the heading in the air, carried by the wind
     w = ac_v - rel.air_velocity()
     tr_in = tr_in.copy()
-    x_air_k = tr_in[:, 1].copy()
-    tr_in[:, 1:4] = ac_p + np.outer(tr_in[:, 0], w) + np.outer(x_air_k, heading)
+    tr_in[:, 1:4] = ac_p + np.outer(tr_in[:, 0], w) + np.outer(tr_in[:, 1], heading)
     tr_in[:, 4:7] = np.outer(tr_in[:, 4], heading) + w
     p = ac_p + w * t + heading * x_air
     v = heading * v_air + w

@@ -25,3 +25,6 @@ chute_env/Landing-v0:
 chute_env/LandingGusty-v0:
   <<: *landing
   n_timesteps: !!float 4e6
+chute_env/Aircraft-v0:
+  <<: *landing
+  n_timesteps: !!float 4e6
