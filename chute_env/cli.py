@@ -512,6 +512,44 @@ def _cmd_carp(args) -> int:
     return 0
 
 
+def _cmd_modes(args) -> int:
+    from chute_env.effects import parse_effect
+    from chute_env.fileio import atomic_write
+    from chute_env.modes import modes_report, plot_modes_vs_altitude
+    from chute_env.params import SystemParams, load_system
+
+    if args.system in (None, "g12"):
+        system, name = SystemParams.default(), "g12"
+    elif args.system.endswith((".yaml", ".yml")):
+        system, name = load_system(Path(args.system)), args.system
+    else:
+        raise ValueError(f"--system {args.system!r}: allowed 'g12' (the G-12/A-22 of the paper) or a system YAML path")
+    if args.payload_mass is not None:
+        system = system.with_payload(mass_kg=args.payload_mass)
+    effects = tuple(parse_effect(e) for e in args.effect)
+    rep = modes_report(system, args.altitude_m, name=name, effects=effects)
+    if args.plot:
+        import io
+
+        buf = io.BytesIO()
+        plot_modes_vs_altitude(system, buf, effects=effects)
+        atomic_write(Path(args.plot), buf.getvalue())
+        rep["plot"] = args.plot
+    if args.json:
+        print(json.dumps(rep, indent=2))
+        return 0
+    t = rep["trim"]
+    kind = f"a glide at {t['alpha_deg']:.1f} deg" if t["glide"] else "a vertical descent"
+    print(f"chute modes: {name} at {args.altitude_m:.0f} m MSL, trim {kind} at {t['speed_mps']:.2f} m/s")
+    print(f"  {'mode':<32}{'freq (Hz)':>10}{'period (s)':>12}{'damping':>9}{'t_half (s)':>12}  shape")
+    for m in rep["modes"]:
+        per = "-" if m["period_s"] is None else f"{m['period_s']:.2f}"
+        half = "-" if m["time_to_half_s"] is None else f"{m['time_to_half_s']:.2f}"
+        shape = ", ".join(f"{k} {v:.2f}" for k, v in list(m["shape"].items())[:3])
+        print(f"  {m['name']:<32}{m['frequency_hz']:>10.4f}{per:>12}{m['damping_ratio']:>9.3f}{half:>12}  {shape}")
+    return 0
+
+
 def _cmd_effects(args) -> int:
     from chute_env.effects import EFFECTS, load_effect_module
 
@@ -690,6 +728,16 @@ def build_parser() -> argparse.ArgumentParser:
     c = add("carp", help="computed air release point of a whole airdrop (throw and height loss included)")
     airdrop_options(c)
     c.set_defaults(func=_cmd_carp)
+
+    mo = add("modes", help="trim, linearize the compiled model and list its modes (pendulum, heave, yaw, ...)")
+    mo.add_argument("--system", help="'g12' (default) or a system YAML path")
+    mo.add_argument("--payload-mass", type=float, help="payload mass (kg)")
+    mo.add_argument("--altitude-m", type=float_in(-500.0, 15000.0), default=1000.0, help="altitude (m MSL)")
+    mo.add_argument("--effect", action="append", default=[], help="NAME:param=value,... applied to the model "
+                    "(e.g. pendulum_instability)")
+    mo.add_argument("--json", action="store_true")
+    mo.add_argument("--plot", help="also write a PNG of frequency and damping against altitude")
+    mo.set_defaults(func=_cmd_modes)
 
     f = add("effects", help="the effect library (names, parameters, bounds, units)")
     f.add_argument("--json", action="store_true")
