@@ -17,6 +17,7 @@ nav:
       - Common reference: envs/reference.md
   - The model: model.md
   - The whole airdrop: airdrop.md
+  - Modes and stability: modes.md
   - Drop-log format: drop-log.md
   - Benchmark: benchmark.md
   - Training: training.md

@@ -547,6 +547,10 @@ def _cmd_modes(args) -> int:
         half = "-" if m["time_to_half_s"] is None else f"{m['time_to_half_s']:.2f}"
         shape = ", ".join(f"{k} {v:.2f}" for k, v in list(m["shape"].items())[:3])
         print(f"  {m['name']:<32}{m['frequency_hz']:>10.4f}{per:>12}{m['damping_ratio']:>9.3f}{half:>12}  {shape}")
+    if rep["lester"] is not None:
+        le = rep["lester"]
+        print(f"  Lester (1962) Eq. 47 under his assumptions: {'stable' if le['stable'] else 'UNSTABLE'}, pendulum "
+              f"{le['pendulum_frequency_hz']:.4f} Hz")
     return 0
 
 

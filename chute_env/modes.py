@@ -19,7 +19,7 @@ from scipy.optimize import brentq, root
 
 from chute_env import dynamics as dyn
 from chute_env.frames import euler_to_quat
-from chute_env.kernel import SystemVector
+from chute_env.kernel import EnvVector, SystemVector
 from chute_env.params import SystemParams
 from chute_env.simulator import DropSetup, pack_environment
 from chute_env.wind import WindProfile
@@ -214,14 +214,40 @@ def system_modes(system: SystemParams, altitude_msl: float = 1000.0, **kw) -> tu
     return trim, modes_of(linearize(trim), trim, compute_mass_properties(system).inflated_radius_m)
 
 
+def lester_check(system: SystemParams, trim: Trim) -> dict:
+    """Lester's (1962) planar stability test of the system in its vertical descent: his assumptions (the load a
+    point at the payload, the canopy's mass neglected, no rate derivatives), the cubic's coefficients (Eqs. 43-46),
+    Eq. 47 and the roots (1/s)."""
+    from chute_env.aerodynamics import cd_identified
+    from chute_env.atmosphere import air_density
+    from chute_env.mass_properties import compute_mass_properties
+    from chute_env.stability import lester_cubic, lester_parameters, lester_roots, routh_hurwitz
+
+    v = SystemVector(trim.sp)
+    cd = cd_identified(0.0, float(v.cd0_bar), float(v.cd_alpha_drop), float(v.k_cd0), float(v.k_cda))
+    env = EnvVector(trim.env)
+    rho = air_density(trim.x[2], float(env.temperature_offset_k), int(env.atmosphere))
+    p = lester_parameters(trim.sp, rho, trim.speed_mps, cd,
+                          load_distance_m=compute_mass_properties(system).components[3].z_m)
+    alpha, roots = lester_cubic(p), lester_roots(p)
+    return {"alpha": alpha.tolist(), "stable": routh_hurwitz(alpha),
+            "roots_per_s": [[float(r.real), float(r.imag)] for r in roots],
+            "pendulum_frequency_hz": float(np.max(np.abs(roots.imag)) / (2 * math.pi)),
+            "assumptions": "Lester Eqs. 42-47: planar, load a point mass at the payload, canopy mass neglected, "
+                           "no rate derivatives, the kernel's apparent masses and restoring moment"}
+
+
 def modes_report(system: SystemParams, altitude_msl: float, *, name: str = "g12", effects: tuple = ()) -> dict:
-    """The JSON of ``chute modes``: the trim and the modes (:meth:`Mode.as_dict`)."""
+    """The JSON of ``chute modes``: the trim, the modes (:meth:`Mode.as_dict`) and, for a vertical descent,
+    Lester's stability test (:func:`lester_check`)."""
     trim, ms = system_modes(system, altitude_msl, effects=effects)
     v = trim.x[7:10]
+    glide = trim.alpha_rad > 1e-4
     return {"system": name, "altitude_m": altitude_msl,
             "trim": {"speed_mps": trim.speed_mps, "alpha_deg": math.degrees(trim.alpha_rad),
-                     "glide": trim.alpha_rad > 1e-4, "velocity_b_mps": v.tolist()},
-            "modes": [m.as_dict() for m in ms]}
+                     "glide": glide, "velocity_b_mps": v.tolist()},
+            "modes": [m.as_dict() for m in ms],
+            "lester": None if glide else lester_check(system, trim)}
 
 
 def plot_modes_vs_altitude(system: SystemParams, path, *, altitudes=None, effects: tuple = ()) -> None:
