@@ -5,6 +5,8 @@ Layout (world = ENU metres, x east and y north of the target, z above the drop-z
     world/ground, world/target, world/target/ring_50, world/target/ring_100       static scene
     <drop>/trail                      the whole path of the container (static line strip)
     <drop>/system                     Transform3D per sample: body origin O and attitude R_ub
+    <drop>/follow                     Transform3D per sample: the payload's position only (the close-up view's
+                                      origin, so the view follows the system without turning with it)
     <drop>/system/canopy              hemispheroid of the model's shape ratio (mesh, body frame)
     <drop>/system/lines               suspension lines from the skirt to the riser tops
     <drop>/system/risers              the four PMA risers, coloured by relative length (green 0 .. red 1)
@@ -57,8 +59,15 @@ def blueprint(prefixes: Sequence[str], *, plots: bool = True, airdrop: bool = Fa
 
     top = rrb.Spatial3DView(name="top view", origin="/", eye_controls=rrb.EyeControls3D(
         position=[0.0, 0.0, 3000.0], look_target=[0.0, 0.0, 0.0], eye_up=[0.0, 1.0, 0.0]))
+    # a close-up that follows the (first) system: the swing, the risers and the canopy, which in the kilometres-wide
+    # scene are a speck
+    close = [rrb.Spatial3DView(name="close-up (follows the payload)", origin=f"/{prefixes[0]}/follow",
+                               contents=["/world/**"] + [f"/{p}/**" for p in prefixes],
+                               eye_controls=rrb.EyeControls3D(position=[60.0, -60.0, 25.0],
+                                                              look_target=[0.0, 0.0, 12.0], eye_up=[0.0, 0.0, 1.0]))
+             ] if prefixes else []
     if not plots:
-        return rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(name="3-D", origin="/"), top))
+        return rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(name="3-D", origin="/"), *close, top))
     keys = ("l1", "l2", "l3", "l4", "action")
     plot_views = [rrb.TimeSeriesView(name=name, contents=[f"/{p}/plots/{name}" for p in prefixes])
              for name in ("altitude_agl", "distance_to_target", "descent_rate")]
@@ -70,7 +79,7 @@ def blueprint(prefixes: Sequence[str], *, plots: bool = True, airdrop: bool = Fa
         plot_views.insert(0, rrb.TimeSeriesView(name="opening force (kN) and phase", contents=[
             f"/{p}/plots/{k}" for p in prefixes for k in ("opening_force_kn", "phase")]))
     return rrb.Blueprint(rrb.Horizontal(
-        rrb.Vertical(rrb.Spatial3DView(name="3-D", origin="/"), top),
+        rrb.Vertical(rrb.Spatial3DView(name="3-D", origin="/"), *close, top),
         rrb.Vertical(*plot_views, risers, attitude),
         rrb.TextLogView(name="events", origin="/"),
         column_shares=[3, 3, 1]))
@@ -258,6 +267,7 @@ def _log_attitude(rec, prefix: str, cols: dict, t, pos, ok, att, geo: dict, colo
     tg = [rr.TimeColumn("sim_time", duration=tg_)]
     rec.send_columns(f"{prefix}/system", indexes=tg,
                      columns=rr.Transform3D.columns(translation=o_pos, quaternion=quat_xyzw))
+    rec.send_columns(f"{prefix}/follow", indexes=tg, columns=rr.Transform3D.columns(translation=pos_att))
     rec.log(f"{prefix}/system/canopy", rr.Mesh3D(vertex_positions=geo["verts"], triangle_indices=geo["tri"],
                                                  albedo_factor=(*color, 150)), static=True)
     rec.log(f"{prefix}/system/lines", rr.LineStrips3D(geo["lines"], colors=[(90, 90, 90)], radii=0.03),

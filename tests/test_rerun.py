@@ -49,7 +49,7 @@ def test_entity_layout(logged):
     ents = read_entities(path)
     for e in ("/world/ground", "/world/target", "/world/target/ring_50", "/world/target/ring_100", "/drop/trail",
               "/drop/system", "/drop/system/canopy", "/drop/system/lines", "/drop/system/risers",
-              "/drop/system/payload", "/drop/air_velocity", "/drop/wind", "/drop/events",
+              "/drop/system/payload", "/drop/follow", "/drop/air_velocity", "/drop/wind", "/drop/events",
               "/drop/plots/altitude_agl", "/drop/plots/descent_rate", "/drop/plots/distance_to_target",
               "/drop/plots/l1", "/drop/plots/action", "/drop/plots/alpha_sp_deg", "/drop/plots/roll_deg",
               "/drop/plots/wind_x"):
@@ -159,3 +159,14 @@ def test_airdrop_recording_shows_the_phases(tmp_path, capsys):
                  "phase: descent", "touchdown"):
         assert word in joined, word
     assert joined.index("snatch") < joined.index("full open") < joined.index("touchdown")
+
+
+def test_close_up_follows_the_payload(logged):
+    """The close-up view's origin, /drop/follow, is the container centroid (translation only), so the view keeps the
+    system in frame while it swings."""
+    path, _, tr = logged
+    ents = read_entities(path)
+    batches = [b for b in ents["/drop/follow"][1] if any(n.endswith("translation") for n in b.schema.names)]
+    trans = np.array(_column(batches, "translation"), dtype=float).reshape(-1, 3)
+    assert np.allclose(trans, np.stack([tr["x"], tr["y"], tr["z"] - 150.0], axis=1), atol=2e-3)
+    assert not any(n.endswith("quaternion") for b in batches for n in b.schema.names)
