@@ -18,6 +18,7 @@ nav:
   - The model: model.md
   - The whole airdrop: airdrop.md
   - Modes and stability: modes.md
+  - Clusters: clusters.md
   - Drop-log format: drop-log.md
   - Benchmark: benchmark.md
   - Training: training.md

@@ -1,0 +1,380 @@
+"""Parachute clusters: N canopies (1-8) on one payload, the particle model of the Orion two-parachute modal
+analysis (Sec. III, Eqs. 19-29) generalized to N canopies and to elastic, tension-only risers, in the air.
+
+Each body is a particle. The payload has mass m_L and its own drag area; canopy k has its dry mass (the only weight
+it carries, Eq. 26: the entrapped air's weight is its buoyancy) and its total mass m_C (dry mass plus included and
+apparent air, Table 5), whose air part carries momentum relative to the air. The canopy's axis runs along its riser
+from the canopy to the payload (Orion's b_3). Its aerodynamics act on the air-relative velocity at the canopy, at
+the angle of attack alpha between the axis and that velocity:
+- ``orion``: C_A(alpha) and C_N(alpha) of Eqs. 5-6 with trim angle alpha_0, plus C_N_alphadot alpha_dot (Table 1),
+  alpha_dot taken as the rate at which the axis turns away from the air velocity (the path's own turn neglected);
+  the normal force lies in the plane of the axis and the air velocity;
+- ``drag``: the G-12's drag along the air velocity, C_D0 q S (its normal part C_D sin alpha restores).
+Breathing (Orion Sec. V, Eqs. 52-53) is a prescribed oscillation eta = sin(2 pi t / T) of each canopy's axial force,
+C_A = C_A0 + C_A_eta eta. Proximity (the interference that pushes canopies apart, Sec. III) is a documented,
+switchable repulsion between each pair, normal to the canopy's axis, c_prox q S exp(-d / d_prox) (d the distance
+between canopy centres); canopies that touch (d below the inflated diameter) also press apart with
+10 q S (1 - d / D), stiff enough to keep the overlap to a few per cent. A riser pulls with k (l - L0) + c dl/dt while
+stretched and never pushes; k is set by a
+1 % static stretch under the canopy's share of the load, c by a damping ratio of 0.3 of the riser's axial mode.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from numba import njit
+from pydantic import Field
+
+from chute_env.atmosphere import air_density
+from chute_env.params import ConfigError, _Frozen, read_yaml, validate_model
+from chute_env.wind import WindProfile, mean_wind_and_slope_at
+
+CLUSTER_FILE = Path(__file__).resolve().parent / "data" / "clusters.yaml"
+G = 9.80665
+MAX_CANOPIES = 8
+STATIC_STRETCH = 0.01  # riser stretch under the canopy's share of the payload's weight
+RISER_DAMPING_RATIO = 0.3
+CONTACT = 10.0  # contact force over q S at full overlap
+# canopy parameter vector layout (one row per canopy in the compiled code)
+CP_FIELDS = ("s_ref", "m_dry", "m_tot", "l0", "k", "c", "model", "c0", "ca_alpha", "alpha0", "cn_alpha",
+             "cn_alphadot", "breath_amp", "breath_freq", "ca_eta", "c_prox", "d_prox", "alpha_from_system",
+             "d_contact")
+_I = {name: k for k, name in enumerate(CP_FIELDS)}
+_S_REF = _I["s_ref"]
+_M_DRY = _I["m_dry"]
+_M_TOT = _I["m_tot"]
+_L0 = _I["l0"]
+_K = _I["k"]
+_C = _I["c"]
+_MODEL = _I["model"]
+_C0 = _I["c0"]
+_CA_ALPHA = _I["ca_alpha"]
+_ALPHA0 = _I["alpha0"]
+_CN_ALPHA = _I["cn_alpha"]
+_CN_ALPHADOT = _I["cn_alphadot"]
+_BREATH_AMP = _I["breath_amp"]
+_BREATH_FREQ = _I["breath_freq"]
+_CA_ETA = _I["ca_eta"]
+_C_PROX = _I["c_prox"]
+_D_PROX = _I["d_prox"]
+_ALPHA_FROM_SYSTEM = _I["alpha_from_system"]
+_D_CONTACT = _I["d_contact"]
+
+
+class Aero(_Frozen):
+    model: Literal["orion", "drag"]
+    cd0: float = Field(0.75, gt=0.0, le=3.0, description="drag coefficient on S_ref (model drag)")
+    ca0: float = Field(0.8, gt=0.0, le=3.0, description="C_A0 of Eq. 5 (model orion)")
+    ca_alpha: float = Field(0.0, ge=-5.0, le=5.0, description="C_A_alpha of Eq. 5 (1/rad)")
+    alpha0_rad: float = Field(0.23, gt=0.0, le=1.0, description="trim angle alpha_0 of Eqs. 5-6")
+    cn_alpha_per_rad: float = Field(0.4, ge=0.0, le=10.0, description="C_N_alpha of Eq. 6 (1/rad)")
+    cn_alphadot_s: float = Field(0.0, ge=0.0, le=20.0, description="C_N_alphadot (s/rad), Table 1")
+
+
+class CanopySpec(_Frozen):
+    reference_area_m2: float = Field(gt=1.0, le=1e5)
+    dry_mass_kg: float = Field(gt=0.0, le=1e5)
+    total_mass_kg: float = Field(gt=0.0, le=1e6)
+    riser_length_m: float = Field(gt=0.5, le=1000.0)
+    aero: Aero
+
+
+class Proximity(_Frozen):
+    cn_prox: float = Field(0.0, ge=0.0, le=20.0, description="repulsion coefficient at zero distance")
+    distance_m: float = Field(20.0, gt=0.0, le=1000.0, description="its decay length d_prox (m)")
+
+
+class ClusterSpec(_Frozen):
+    description: str = ""
+    canopies: int = Field(ge=1, le=MAX_CANOPIES)
+    canopy: CanopySpec
+    payload_mass_kg: float = Field(gt=0.0, le=1e6)
+    payload_cds_m2: float = Field(0.0, ge=0.0, le=1e4)
+    proximity: Proximity = Proximity()
+
+
+@lru_cache(maxsize=2)
+def shipped_clusters() -> dict[str, ClusterSpec]:
+    raw = read_yaml(CLUSTER_FILE)
+    return {name: validate_model(ClusterSpec, body, source=f"{CLUSTER_FILE}: {name}") for name, body in raw.items()}
+
+
+def cluster_spec(name: str) -> ClusterSpec:
+    """A shipped cluster by name (orion2, g12x2, g12x3)."""
+    systems = shipped_clusters()
+    if name not in systems:
+        raise ConfigError(f"cluster system {name!r}: allowed {sorted(systems)}")
+    return systems[name]
+
+
+def check_reach(spec: ClusterSpec, flyout_rad: float) -> None:
+    """A cluster whose canopies cannot sit side by side at the flyout angle on their risers is an error: on a ring of
+    radius L sin(flyout) the neighbours' centres are 2 L sin(flyout) sin(pi / N) apart, at least an inflated canopy
+    diameter (0.648 of the nominal, Heinrich's flat circular D_pmax)."""
+    c = spec.canopy
+    if not 0.0 <= flyout_rad < 1.2:
+        raise ConfigError(f"flyout {flyout_rad!r} rad: allowed [0, 1.2)")
+    if spec.canopies >= 2:
+        d = inflated_diameter(spec)
+        gap = 2.0 * c.riser_length_m * math.sin(flyout_rad) * math.sin(math.pi / spec.canopies)
+        need = d / (2.0 * math.sin(math.pi / spec.canopies) * math.sin(max(flyout_rad, 1e-9)))
+        if gap < 0.999 * d:
+            raise ConfigError(f"the risers of {spec.canopies} canopies of {d:.1f} m cannot reach: at a flyout of "
+                              f"{flyout_rad:.2f} rad neighbours are {gap:.1f} m apart (need >= {d:.1f} m; risers of "
+                              f"{need:.1f} m, or a larger flyout)")
+
+
+def inflated_diameter(spec: ClusterSpec) -> float:
+    """The inflated canopy's diameter (m): 0.648 of the nominal (Heinrich's flat circular D_pmax)."""
+    return 0.648 * 2.0 * math.sqrt(spec.canopy.reference_area_m2 / math.pi)
+
+
+def min_flyout(spec: ClusterSpec) -> float:
+    """The smallest flyout (rad) at which neighbouring canopies on their risers do not overlap (0 for one)."""
+    if spec.canopies < 2:
+        return 0.0
+    x = inflated_diameter(spec) / (2.0 * spec.canopy.riser_length_m * math.sin(math.pi / spec.canopies))
+    if x >= 1.0:
+        raise ConfigError(f"the risers of {spec.canopies} canopies ({spec.canopy.riser_length_m:.1f} m) cannot "
+                          f"reach: canopies of {inflated_diameter(spec):.1f} m overlap at every flyout")
+    return math.asin(x)
+
+
+def canopy_rows(spec: ClusterSpec, *, proximity: bool = True, breathing_amplitude: float = 0.0,
+                breathing_period_s: float = 7.0, ca_eta: float = 0.0, alpha_from_system: bool = False) -> np.ndarray:
+    """The compiled code's (N, len(CP_FIELDS)) parameter rows of a cluster."""
+    c, a = spec.canopy, spec.canopy.aero
+    share = spec.payload_mass_kg * G / spec.canopies
+    k = share / (STATIC_STRETCH * c.riser_length_m)
+    m_red = c.total_mass_kg * (spec.payload_mass_kg / spec.canopies) / (c.total_mass_kg
+                                                                        + spec.payload_mass_kg / spec.canopies)
+    row = np.zeros(len(CP_FIELDS))
+    vals = {"s_ref": c.reference_area_m2, "m_dry": c.dry_mass_kg, "m_tot": c.total_mass_kg, "l0": c.riser_length_m,
+            "k": k, "c": 2.0 * RISER_DAMPING_RATIO * math.sqrt(k * m_red), "model": 1.0 if a.model == "orion" else 0.0,
+            "c0": a.ca0 if a.model == "orion" else a.cd0, "ca_alpha": a.ca_alpha, "alpha0": a.alpha0_rad,
+            "cn_alpha": a.cn_alpha_per_rad, "cn_alphadot": a.cn_alphadot_s, "breath_amp": breathing_amplitude,
+            "breath_freq": 1.0 / breathing_period_s, "ca_eta": ca_eta,
+            "c_prox": spec.proximity.cn_prox if proximity else 0.0, "d_prox": spec.proximity.distance_m,
+            "alpha_from_system": 1.0 if alpha_from_system else 0.0, "d_contact": inflated_diameter(spec)}
+    for name, v in vals.items():
+        row[_I[name]] = v
+    return np.tile(row, (spec.canopies, 1))
+
+
+@njit(cache=True)
+def cluster_rates(y, t, cp, m_load, cds_load, dT, model, z0, dzw, wtab, out, tension):
+    """dy/dt of the cluster state y = [p_L, v_L, p_1, v_1, ..., p_N, v_N] (m, m/s ENU); riser tensions (N) into
+    ``tension``. Long because it is the compiled equation of motion of every body in one allocation-free
+    function; its parts are tested against Orion's Eqs. 24-31 and against conservation in tests/test_cluster.py."""
+    n = cp.shape[0]
+    out[:] = 0.0
+    out[0:3] = y[3:6]
+    rho_l = air_density(y[2], dT, model)
+    wx, wy, _, _ = mean_wind_and_slope_at(y[2], z0, dzw, wtab)
+    vr0, vr1, vr2 = y[3] - wx, y[4] - wy, y[5]
+    sl = math.sqrt(vr0 * vr0 + vr1 * vr1 + vr2 * vr2)
+    fl0 = -0.5 * rho_l * sl * cds_load * vr0
+    fl1 = -0.5 * rho_l * sl * cds_load * vr1
+    fl2 = -0.5 * rho_l * sl * cds_load * vr2 - m_load * G
+    for k in range(n):
+        b = 6 + 6 * k
+        p0, p1, p2 = y[b], y[b + 1], y[b + 2]
+        v0, v1, v2 = y[b + 3], y[b + 4], y[b + 5]
+        rho = air_density(p2, dT, model)
+        wkx, wky, skx, sky = mean_wind_and_slope_at(p2, z0, dzw, wtab)
+        ux, uy, uz = v0 - wkx, v1 - wky, v2  # air-relative velocity of the canopy
+        s = math.sqrt(ux * ux + uy * uy + uz * uz)
+        if cp[k, _ALPHA_FROM_SYSTEM] != 0.0:  # Orion's alpha' = theta' (Eq. 30): against the payload's air velocity
+            ux, uy, uz = vr0 * s / max(sl, 1e-12), vr1 * s / max(sl, 1e-12), vr2 * s / max(sl, 1e-12)
+        dx, dy, dz = y[0] - p0, y[1] - p1, y[2] - p2
+        ell = math.sqrt(dx * dx + dy * dy + dz * dz)
+        e0, e1, e2 = dx / ell, dy / ell, dz / ell  # axis: canopy to payload (Orion's b_3)
+        rv0, rv1, rv2 = y[3] - v0, y[4] - v1, y[5] - v2
+        ldot = e0 * rv0 + e1 * rv1 + e2 * rv2
+        ext = ell - cp[k, _L0]
+        ten = cp[k, _K] * ext + cp[k, _C] * ldot if ext > 0.0 else 0.0
+        ten = max(ten, 0.0)
+        tension[k] = ten
+        f0, f1, f2 = ten * e0, ten * e1, ten * e2 - cp[k, _M_DRY] * G
+        fl0 -= ten * e0
+        fl1 -= ten * e1
+        fl2 -= ten * e2
+        q = 0.5 * rho * s * s * cp[k, _S_REF]
+        if s > 1e-9:
+            ca = e0 * ux / s + e1 * uy / s + e2 * uz / s
+            alpha = math.acos(min(1.0, max(-1.0, ca)))
+            la0, la1, la2 = ux - (ux * e0 + uy * e1 + uz * e2) * e0, uy - (ux * e0 + uy * e1 + uz * e2) * e1, \
+                uz - (ux * e0 + uy * e1 + uz * e2) * e2
+            lat = math.sqrt(la0 * la0 + la1 * la1 + la2 * la2)
+            b0, b1, b2 = (la0 / lat, la1 / lat, la2 / lat) if lat > 1e-12 else (0.0, 0.0, 0.0)
+            eta = cp[k, _BREATH_AMP] * math.sin(2.0 * math.pi * cp[k, _BREATH_FREQ] * t)
+            if cp[k, _MODEL] == 0.0:  # drag along the air velocity
+                cd = cp[k, _C0] * (1.0 + cp[k, _CA_ETA] * eta)
+                f0 -= cd * q * ux / s
+                f1 -= cd * q * uy / s
+                f2 -= cd * q * uz / s
+            else:  # Orion Eqs. 5-6 and Table 1's damping
+                a0 = cp[k, _ALPHA0]
+                c_a = (cp[k, _C0] + 0.5 * cp[k, _CA_ALPHA] * a0 * (alpha * alpha / (a0 * a0) - 1.0)
+                       + cp[k, _CA_ETA] * eta)
+                # the axis turns at de/dt = (rv - e ldot) / ell; alpha grows as it turns away from the air velocity
+                adot = -((rv0 - e0 * ldot) * b0 + (rv1 - e1 * ldot) * b1 + (rv2 - e2 * ldot) * b2) / ell
+                c_n = cp[k, _CN_ALPHA] / (2.0 * a0 * a0) * (alpha ** 3 - a0 * a0 * alpha) + cp[k, _CN_ALPHADOT] * adot
+                f0 += q * (-c_n * b0 - c_a * e0)
+                f1 += q * (-c_n * b1 - c_a * e1)
+                f2 += q * (-c_n * b2 - c_a * e2)
+        for j in range(n):
+            if j == k:
+                continue
+            bj = 6 + 6 * j
+            d0, d1, d2 = p0 - y[bj], p1 - y[bj + 1], p2 - y[bj + 2]
+            dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            if cp[k, _C_PROX] > 0.0:  # proximity: each other canopy pushes this one away, normal to its axis
+                dn = d0 * e0 + d1 * e1 + d2 * e2
+                n0, n1, n2 = d0 - dn * e0, d1 - dn * e1, d2 - dn * e2
+                nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+                if nn > 1e-9:
+                    push = cp[k, _C_PROX] * q * math.exp(-dist / cp[k, _D_PROX]) / nn
+                    f0 += push * n0
+                    f1 += push * n1
+                    f2 += push * n2
+            if 1e-9 < dist < cp[k, _D_CONTACT]:  # contact: overlapping canopies press apart, 10 q S at full overlap
+                push = CONTACT * q * (1.0 - dist / cp[k, _D_CONTACT]) / dist
+                f0 += push * d0
+                f1 += push * d1
+                f2 += push * d2
+        # the air part of m_C carries its momentum relative to the air: m_tot a = F + m_air dw/dt (along the path)
+        m_air = cp[k, _M_TOT] - cp[k, _M_DRY]
+        out[b:b + 3] = y[b + 3:b + 6]
+        out[b + 3] = (f0 + m_air * skx * v2) / cp[k, _M_TOT]
+        out[b + 4] = (f1 + m_air * sky * v2) / cp[k, _M_TOT]
+        out[b + 5] = f2 / cp[k, _M_TOT]
+    out[3] = fl0 / m_load
+    out[4] = fl1 / m_load
+    out[5] = fl2 / m_load
+
+
+@njit(cache=True)
+def fly_cluster(y0, t0, t_end, dt, every, z_stop, cp, m_load, cds_load, dT, model, z0, dzw, wtab):
+    """RK4 at dt (s) from y0 until t_end or the payload is down to z_stop (m MSL); every ``every``-th step
+    recorded: (times (M,), states (M, len(y)), riser tensions (M, N))."""
+    n = cp.shape[0]
+    nmax = int((t_end - t0) / dt / every) + 2
+    ts = np.empty(nmax)
+    ys = np.empty((nmax, y0.shape[0]))
+    tens = np.empty((nmax, n))
+    y = y0.copy()
+    k1 = np.empty_like(y)
+    k2 = np.empty_like(y)
+    k3 = np.empty_like(y)
+    k4 = np.empty_like(y)
+    ten = np.empty(n)
+    scratch = np.empty(n)
+    t = t0
+    m = 0
+    step = 0
+    while True:
+        cluster_rates(y, t, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k1, ten)
+        if step % every == 0 and m < nmax:
+            ts[m] = t
+            ys[m] = y
+            tens[m] = ten
+            m += 1
+        if t >= t_end - 1e-12 or y[2] <= z_stop:
+            break
+        cluster_rates(y + 0.5 * dt * k1, t + 0.5 * dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k2, scratch)
+        cluster_rates(y + 0.5 * dt * k2, t + 0.5 * dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k3, scratch)
+        cluster_rates(y + dt * k3, t + dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k4, scratch)
+        y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        t += dt
+        step += 1
+    return ts[:m], ys[:m], tens[:m]
+
+
+@dataclass
+class ClusterDrop:
+    """A flown cluster drop: times (s), the payload's and each canopy's position and velocity (m, m/s ENU), and
+    the riser tensions (N)."""
+
+    spec: ClusterSpec
+    t: np.ndarray
+    payload_p: np.ndarray  # (M, 3)
+    payload_v: np.ndarray
+    canopy_p: np.ndarray  # (M, N, 3)
+    canopy_v: np.ndarray
+    tension: np.ndarray  # (M, N)
+
+    def flyout(self) -> np.ndarray:
+        """(M, N) angle (rad) of each riser from the vertical."""
+        d = self.canopy_p - self.payload_p[:, None, :]
+        return np.arccos(np.clip(d[..., 2] / np.linalg.norm(d, axis=-1), -1.0, 1.0))
+
+
+def initial_state(spec: ClusterSpec, *, release_u: np.ndarray, velocity_u: np.ndarray, flyout_rad: float,
+                  azimuth_rad: float = 0.0, stretch: float = STATIC_STRETCH) -> np.ndarray:
+    """Payload at release_u, canopies on a ring at the flyout angle above it (first at azimuth_rad from north
+    towards east), risers at their static stretch, every body at velocity_u."""
+    n, c = spec.canopies, spec.canopy
+    ell = c.riser_length_m * (1.0 + stretch)
+    y = np.zeros(6 * (n + 1))
+    y[0:3], y[3:6] = release_u, velocity_u
+    for k in range(n):
+        az = azimuth_rad + 2.0 * math.pi * k / n
+        off = ell * np.array([math.sin(flyout_rad) * math.sin(az), math.sin(flyout_rad) * math.cos(az),
+                              math.cos(flyout_rad)])
+        y[6 + 6 * k:9 + 6 * k] = release_u + off
+        y[9 + 6 * k:12 + 6 * k] = velocity_u
+    return y
+
+
+def steady_descent_rate(spec: ClusterSpec, rho: float) -> float:
+    """Vertical speed (m/s) where the canopies' axial drag carries every weight (canopy axes vertical)."""
+    c = spec.canopy
+    coef = c.aero.ca0 if c.aero.model == "orion" else c.aero.cd0
+    w = (spec.payload_mass_kg + spec.canopies * c.dry_mass_kg) * G
+    return math.sqrt(2.0 * w / (rho * spec.canopies * c.reference_area_m2 * coef + rho * spec.payload_cds_m2))
+
+
+def simulate_cluster(spec: ClusterSpec, *, altitude_msl: float = 1500.0, z_ground_msl: float = 0.0,
+                     wind: WindProfile | None = None, flyout_rad: float | None = None, azimuth_rad: float = 0.0,
+                     t_end: float = 600.0, dt: float = 0.02, record_every: int = 5, proximity: bool = True,
+                     breathing_amplitude: float = 0.0, breathing_period_s: float = 7.0, ca_eta: float = 0.0,
+                     velocity_u: np.ndarray | None = None, temperature_offset_k: float = 0.0,
+                     atmosphere: int = 0, alpha_from_system: bool = False) -> ClusterDrop:
+    """Fly a cluster from ``altitude_msl`` in the mean wind (default calm) until the ground or t_end; the
+    canopies start on a ring at ``flyout_rad`` (default: the trim angle alpha_0 of an Orion canopy, else the
+    smallest flyout at which the risers reach, plus 0.05 rad) with every body at the wind plus the steady descent
+    rate. ``alpha_from_system``: every canopy's angle of attack against the payload's air velocity instead of its
+    own (Orion's assumption alpha' = theta' of Eq. 30, which leaves out the damping of the canopy's own motion)."""
+    wind = wind or WindProfile.uniform(0.0, 0.0)
+    if flyout_rad is None:
+        flyout_rad = spec.canopy.aero.alpha0_rad if spec.canopy.aero.model == "orion" else min_flyout(spec) + 0.05
+    if spec.canopies >= 2:
+        check_reach(spec, flyout_rad)
+    for name, v, lo, hi in (("altitude_msl", altitude_msl, -500.0, 15000.0), ("t_end", t_end, 0.0, 1e5),
+                            ("dt", dt, 1e-4, 0.2)):
+        if not lo <= v <= hi:  # NaN fails too
+            raise ConfigError(f"{name} = {v!r}: allowed [{lo:g}, {hi:g}]")
+    if altitude_msl <= z_ground_msl:
+        raise ConfigError(f"altitude_msl {altitude_msl} is not above the ground {z_ground_msl}")
+    rho = air_density(altitude_msl, temperature_offset_k, atmosphere)
+    v0 = wind(altitude_msl) - np.array([0.0, 0.0, steady_descent_rate(spec, rho)]) if velocity_u is None \
+        else np.asarray(velocity_u, dtype=float)
+    y0 = initial_state(spec, release_u=np.array([0.0, 0.0, altitude_msl]), velocity_u=v0, flyout_rad=flyout_rad,
+                       azimuth_rad=azimuth_rad)
+    top = altitude_msl + 2.0 * spec.canopy.riser_length_m + 500.0
+    n_tab = max(2, int(math.ceil((top - z_ground_msl + 100.0) / 10.0)) + 1)
+    zw0, dzw, table = wind.grid(z_ground_msl - 100.0, top, n_tab)
+    cp = canopy_rows(spec, proximity=proximity, breathing_amplitude=breathing_amplitude,
+                     breathing_period_s=breathing_period_s, ca_eta=ca_eta, alpha_from_system=alpha_from_system)
+    t, ys, ten = fly_cluster(y0, 0.0, t_end, dt, record_every, z_ground_msl, cp, spec.payload_mass_kg,
+                             spec.payload_cds_m2, temperature_offset_k, atmosphere, zw0, dzw, table)
+    n = spec.canopies
+    can = ys[:, 6:].reshape(len(t), n, 6)
+    return ClusterDrop(spec, t, ys[:, 0:3], ys[:, 3:6], can[:, :, 0:3], can[:, :, 3:6], ten)

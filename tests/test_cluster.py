@@ -1,0 +1,166 @@
+"""Clusters (chute_env.cluster): the shipped systems, steady descent, risers that never push, the air frame, the
+Orion scissors period (Eq. 31), proximity, breathing and the single-canopy trim glide."""
+
+import math
+
+import numpy as np
+import pytest
+
+from chute_env.atmosphere import air_density
+from chute_env.cluster import (
+    ClusterSpec,
+    Proximity,
+    cluster_spec,
+    min_flyout,
+    simulate_cluster,
+    steady_descent_rate,
+)
+from chute_env.params import ConfigError
+from chute_env.wind import WindProfile
+
+FT, LB, SLUG = 0.3048, 0.45359237, 14.5939029
+
+
+def _with(spec, **aero):
+    c = spec.canopy
+    return spec.model_copy(update={"canopy": c.model_copy(update={"aero": c.aero.model_copy(update=aero)})})
+
+
+def test_orion2_is_table_5():
+    s = cluster_spec("orion2")
+    assert s.canopies == 2
+    assert s.canopy.reference_area_m2 == pytest.approx(10563 * FT**2, rel=1e-4)
+    assert s.canopy.riser_length_m == pytest.approx(235 * FT, rel=1e-4)
+    assert s.payload_mass_kg == pytest.approx(21906 * LB, rel=1e-4)
+    assert s.canopy.dry_mass_kg == pytest.approx(327 * LB, rel=1e-4)
+    assert s.canopy.total_mass_kg == pytest.approx(307 * SLUG, rel=1e-4)
+    assert (s.canopy.aero.alpha0_rad, s.canopy.aero.cn_alpha_per_rad, s.canopy.aero.cn_alphadot_s) == (0.23, 0.4, 1.5)
+
+
+@pytest.mark.parametrize("name", ["orion2", "g12x2", "g12x3"])
+def test_symmetric_steady_descent(name):
+    """Every canopy at the same flyout and tension, every body at one vertical speed that changes only with the
+    density, close (10 %) to the rate at which the canopies' drag carries the weights (tilt and proximity move it)."""
+    spec = cluster_spec(name)
+    d = simulate_cluster(spec, altitude_msl=1000.0, t_end=150.0)
+    fo, ten = d.flyout()[-1], d.tension[-1]
+    assert np.ptp(fo) < 1e-6 and np.ptp(ten) < 1e-3 * ten.max()
+    assert fo[0] >= min_flyout(spec) - 0.02  # canopies side by side, not through each other
+    vz = -d.payload_v[-1, 2]
+    assert np.allclose(-d.canopy_v[-1, :, 2], vz, rtol=1e-6) and abs(d.payload_v[-1, 2] - d.payload_v[-50, 2]) < 0.05
+    rho = air_density(d.canopy_p[-1, 0, 2], 0.0, 0)
+    assert vz == pytest.approx(steady_descent_rate(spec, rho), rel=0.10)
+
+
+def test_risers_never_push():
+    """A riser carries tension only when stretched: starting with every riser 5 % short of its length, the
+    tensions are zero until the bodies separate, and never negative."""
+    spec = cluster_spec("orion2")
+    d = simulate_cluster(spec, altitude_msl=1000.0, t_end=20.0, record_every=1,
+                         velocity_u=np.array([0.0, 0.0, -10.0]), flyout_rad=0.26)
+    assert np.all(d.tension >= 0.0)
+    short = simulate_cluster(spec, altitude_msl=1000.0, t_end=0.0, record_every=1, flyout_rad=0.26)
+    assert short.tension[0, 0] > 0  # the static stretch
+    from chute_env.cluster import canopy_rows, fly_cluster, initial_state
+
+    y0 = initial_state(spec, release_u=np.array([0.0, 0.0, 1000.0]), velocity_u=np.array([0.0, 0.0, -10.0]),
+                       flyout_rad=0.26, stretch=-0.05)
+    z0, dz, tab = WindProfile.uniform(0, 0).grid(-100.0, 3000.0, 10)
+    t, ys, ten = fly_cluster(y0, 0.0, 0.2, 0.01, 1, -1e9, canopy_rows(spec), spec.payload_mass_kg, 0.0, 0.0, 0,
+                             z0, dz, tab)
+    assert np.all(ten[:5] == 0.0)
+
+
+def test_uniform_wind_carries_the_cluster():
+    """In a steady uniform wind the cluster moves through the air exactly as in calm air, carried along."""
+    spec = cluster_spec("g12x3")
+    w = np.array([6.0, -3.0, 0.0])
+    calm = simulate_cluster(spec, altitude_msl=1000.0, t_end=30.0)
+    windy = simulate_cluster(spec, altitude_msl=1000.0, t_end=30.0, wind=WindProfile.uniform(w[0], w[1]))
+    assert np.allclose(windy.payload_p, calm.payload_p + np.outer(calm.t, w), atol=1e-7)
+    assert np.allclose(windy.canopy_p, calm.canopy_p + calm.t[:, None, None] * w, atol=1e-7)
+
+
+def _scissors(spec, slope, *, alpha0=0.23):
+    """Period (s) of the symmetric flyout of a two-canopy Orion cluster from 0.03 rad off trim, and Eq. 31's,
+    with the slope of Eq. 6 at the trim the cluster finds set to ``slope`` (Orion's alpha' = theta', no damping)."""
+    cna = slope
+    for _ in range(3):  # Eq. 6's slope at alpha is C_Na (3 a^2 - a0^2) / (2 a0^2): match it at the found trim
+        s = _with(spec, cn_alpha_per_rad=cna, cn_alphadot_s=0.0)
+        d = simulate_cluster(s, altitude_msl=1500.0, t_end=150.0, proximity=False, flyout_rad=alpha0 + 0.03,
+                             record_every=1, alpha_from_system=True)
+        th, t = d.flyout()[:, 0], d.t
+        late = t > 10.0
+        trim = 0.5 * (th[late].max() + th[late].min())
+        cna = slope * 2 * alpha0**2 / (3 * trim**2 - alpha0**2)
+    x = th - trim
+    k = np.flatnonzero((x[:-1] > 0) != (x[1:] > 0))
+    tz = t[k] - x[k] * (t[k + 1] - t[k]) / (x[k + 1] - x[k])
+    period = 2 * np.mean(np.diff(tz[tz > 5.0]))
+    c = s.canopy
+    v = -d.payload_v[late, 2].mean()
+    q = 0.5 * air_density(d.canopy_p[late, 0, 2].mean(), 0.0, 0) * v * v
+    ell = np.linalg.norm(d.canopy_p[-1, 0] - d.payload_p[-1])
+    eq31 = 2 * math.pi * math.sqrt(c.total_mass_kg * ell / (q * c.reference_area_m2 * slope - c.dry_mass_kg * 9.80665))
+    return period, eq31
+
+
+@pytest.mark.parametrize("slope", [0.225, 1.9])
+def test_scissors_period_is_orion_eq_31(slope):
+    """Sec. III: the nonlinear cluster (elastic risers, the payload's heave coupled in) swings its two canopies
+    symmetrically with the period of Eq. 31 within 10 %, for (C_N_alpha)_tot = 0.225 and 1.9 /rad."""
+    period, eq31 = _scissors(cluster_spec("orion2"), slope)
+    assert period == pytest.approx(eq31, rel=0.10)
+
+
+def test_proximity_pushes_the_canopies_apart():
+    """The interference term moves the trim flyout beyond the free-stream trim (Orion: 0.26 rad against 0.23)."""
+    spec = cluster_spec("orion2")
+    free = simulate_cluster(spec, altitude_msl=1000.0, t_end=150.0, proximity=False).flyout()[-1, 0]
+    prox = simulate_cluster(spec, altitude_msl=1000.0, t_end=150.0, proximity=True).flyout()[-1, 0]
+    stronger = simulate_cluster(spec.model_copy(update={"proximity": Proximity(cn_prox=0.2, distance_m=22.9)}),
+                                altitude_msl=1000.0, t_end=150.0).flyout()[-1, 0]
+    assert 0.23 <= free < prox < stronger
+    assert prox == pytest.approx(0.26, abs=0.01)
+
+
+def test_breathing_contracted_canopies_fall_faster():
+    """Sec. V: a 7 s breathing of the canopies' axial force (C_A_eta eta) makes the system fall faster while they
+    contract (eta < 0) and slower while they open up, eta leading the descent rate."""
+    spec = cluster_spec("orion2")
+    d = simulate_cluster(spec, altitude_msl=1500.0, t_end=90.0, breathing_amplitude=1.0, breathing_period_s=7.0,
+                         ca_eta=0.098, record_every=1)
+    t = d.t
+    m = t > 30.0
+    eta = np.sin(2 * np.pi * t / 7.0)[m]
+    v = -d.payload_v[m, 2]
+    assert np.corrcoef(eta, v)[0, 1] < -0.5
+    lags = np.arange(0, 150)
+    lead = lags[int(np.argmax([np.corrcoef(eta[:len(eta) - 200], -v[k:len(eta) - 200 + k])[0, 1] for k in lags]))]
+    assert 0 < lead * 0.02 < 7.0 / 4  # eta leads by less than a quarter period
+    assert 0.05 < (v.max() - v.min()) / v.mean() < 0.25
+
+
+def test_single_orion_canopy_glides_at_its_trim():
+    """Table 1's canopy alone (alpha_0 0.23, C_N_alpha 0.4, C_N_alphadot 1.5): the swing from near vertical settles,
+    and the system glides with the air meeting the canopy at the trim angle."""
+    spec0 = cluster_spec("orion2")
+    one = spec0.model_copy(update={"canopies": 1, "payload_mass_kg": spec0.payload_mass_kg / 2})
+    d = simulate_cluster(one, altitude_msl=4000.0, t_end=300.0, flyout_rad=0.05)
+    v = d.payload_v[d.t > 150]
+    glide = np.arctan2(np.hypot(v[:, 0], v[:, 1]), -v[:, 2])
+    assert glide.mean() == pytest.approx(0.23, abs=0.01) and np.ptp(glide) < 0.01
+
+
+def test_bad_clusters_name_the_cause():
+    spec = cluster_spec("g12x3")
+    with pytest.raises(ConfigError, match="cannot reach"):
+        simulate_cluster(spec, flyout_rad=0.1)
+    short = spec.model_copy(update={"canopy": spec.canopy.model_copy(update={"riser_length_m": 5.0})})
+    with pytest.raises(ConfigError, match="overlap at every flyout"):
+        min_flyout(short)
+    with pytest.raises(ConfigError, match="cluster system 'g12x9'"):
+        cluster_spec("g12x9")
+    for n in (0, 9):
+        with pytest.raises(ValueError, match="canopies"):
+            ClusterSpec.model_validate({**spec.model_dump(), "canopies": n})
