@@ -91,7 +91,52 @@ def _simulate(scenario_name: str, controller: str, seed: int, out: Path, rrd: Pa
     return scenario, summary
 
 
+def _simulate_cluster(args) -> int:
+    import numpy as np
+
+    from chute_env import __version__
+    from chute_env.cluster import cluster_spec, drop_log_columns, fly_scenario
+    from chute_env.droplog import DROP_LOG_FOLDER, drop_log_texts, write_drop_log_files
+    from chute_env.fileio import check_output_folder, replace_folder
+    from chute_env.scenario import load_scenario
+
+    if args.controller != "none":
+        raise ValueError(f"--controller {args.controller!r} with --system {args.system!r}: a cluster has no steerable "
+                         "risers; use --controller none")
+    spec = cluster_spec(args.system)
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out)
+    check_output_folder(out, **DROP_LOG_FOLDER)
+    drop, summary, wind = fly_scenario(spec, scenario, name=args.system)
+    dz = scenario.drop_zone
+    z = np.arange(dz.elevation_m, dz.elevation_m + scenario.release.altitude_agl_m + 100.0, 50.0)
+    w = wind(z)
+    meta = {"kind": "simulated", "chute_env_version": __version__, "scenario": scenario.name, "controller": "none",
+            "seed": args.seed, "drop_zone_elevation_m": dz.elevation_m, "target_m": list(dz.target_m),
+            "frame": "ENU: x east, y north from the target (m); z above MSL (m); positions of the payload",
+            "atmosphere": scenario.atmosphere.model_dump(), "turbulence": "none",
+            "log_rate_hz": scenario.sim.log_rate_hz,
+            "cluster": {"system": args.system, **spec.model_dump()}, "summary": summary}
+    texts = drop_log_texts(drop_log_columns(drop, wind, target_xy=dz.target_m, rate_hz=scenario.sim.log_rate_hz),
+                           {"z": z, "wx": w[:, 0], "wy": w[:, 1]}, meta)
+    with replace_folder(out, **DROP_LOG_FOLDER) as tmp:
+        write_drop_log_files(tmp, texts)
+        if args.rrd:
+            from chute_env.droplog import read_drop_log
+            from chute_env.rerun_log import RrdFile, log_drop_log
+
+            inside = Path(args.rrd).resolve().parent == out.resolve()
+            with RrdFile(tmp / Path(args.rrd).name if inside else Path(args.rrd)) as f:
+                log_drop_log(f.rec, read_drop_log(tmp))
+    summary.update({"scenario": scenario.name, "controller": "none", "seed": args.seed, "out": args.out,
+                    "rrd": args.rrd})
+    print(json.dumps(summary, indent=2))
+    return 0
+
+
 def _cmd_simulate(args) -> int:
+    if args.system:
+        return _simulate_cluster(args)
     scenario, summary = _simulate(args.scenario, args.controller, args.seed, Path(args.out),
                                   Path(args.rrd) if args.rrd else None, args)
     summary.update({"scenario": scenario.name, "controller": args.controller, "seed": args.seed, "out": args.out,
@@ -627,6 +672,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--out", required=True, help="drop-log folder to write (replaced whole)")
     s.add_argument("--rrd", help="also write a Rerun recording of the drop to this file")
+    s.add_argument("--system", help="a cluster instead of the steerable G-12: orion2, g12x2, g12x3 (docs/clusters.md)")
     s.set_defaults(func=_cmd_simulate)
 
     r = add("replay", help="open an .rrd, or convert drop-log folders (overlaid) to .rrd and open it")

@@ -265,7 +265,7 @@ def fly_cluster(y0, t0, t_end, dt, every, z_stop, cp, m_load, cds_load, dT, mode
     """RK4 at dt (s) from y0 until t_end or the payload is down to z_stop (m MSL); every ``every``-th step
     recorded: (times (M,), states (M, len(y)), riser tensions (M, N))."""
     n = cp.shape[0]
-    nmax = int((t_end - t0) / dt / every) + 2
+    nmax = int((t_end - t0) / dt / every) + 3
     ts = np.empty(nmax)
     ys = np.empty((nmax, y0.shape[0]))
     tens = np.empty((nmax, n))
@@ -281,12 +281,13 @@ def fly_cluster(y0, t0, t_end, dt, every, z_stop, cp, m_load, cds_load, dT, mode
     step = 0
     while True:
         cluster_rates(y, t, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k1, ten)
-        if step % every == 0 and m < nmax:
+        last = t >= t_end - 1e-12 or y[2] <= z_stop
+        if (step % every == 0 or last) and m < nmax:
             ts[m] = t
             ys[m] = y
             tens[m] = ten
             m += 1
-        if t >= t_end - 1e-12 or y[2] <= z_stop:
+        if last:
             break
         cluster_rates(y + 0.5 * dt * k1, t + 0.5 * dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k2, scratch)
         cluster_rates(y + 0.5 * dt * k2, t + 0.5 * dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k3, scratch)
@@ -346,7 +347,8 @@ def simulate_cluster(spec: ClusterSpec, *, altitude_msl: float = 1500.0, z_groun
                      t_end: float = 600.0, dt: float = 0.02, record_every: int = 5, proximity: bool = True,
                      breathing_amplitude: float = 0.0, breathing_period_s: float = 7.0, ca_eta: float = 0.0,
                      velocity_u: np.ndarray | None = None, temperature_offset_k: float = 0.0,
-                     atmosphere: int = 0, alpha_from_system: bool = False) -> ClusterDrop:
+                     atmosphere: int = 0, alpha_from_system: bool = False,
+                     release_xy: tuple[float, float] = (0.0, 0.0)) -> ClusterDrop:
     """Fly a cluster from ``altitude_msl`` in the mean wind (default calm) until the ground or t_end; the
     canopies start on a ring at ``flyout_rad`` (default: the trim angle alpha_0 of an Orion canopy, else the
     smallest flyout at which the risers reach, plus 0.05 rad) with every body at the wind plus the steady descent
@@ -366,8 +368,8 @@ def simulate_cluster(spec: ClusterSpec, *, altitude_msl: float = 1500.0, z_groun
     rho = air_density(altitude_msl, temperature_offset_k, atmosphere)
     v0 = wind(altitude_msl) - np.array([0.0, 0.0, steady_descent_rate(spec, rho)]) if velocity_u is None \
         else np.asarray(velocity_u, dtype=float)
-    y0 = initial_state(spec, release_u=np.array([0.0, 0.0, altitude_msl]), velocity_u=v0, flyout_rad=flyout_rad,
-                       azimuth_rad=azimuth_rad)
+    y0 = initial_state(spec, release_u=np.array([release_xy[0], release_xy[1], altitude_msl]), velocity_u=v0,
+                       flyout_rad=flyout_rad, azimuth_rad=azimuth_rad)
     top = altitude_msl + 2.0 * spec.canopy.riser_length_m + 500.0
     n_tab = max(2, int(math.ceil((top - z_ground_msl + 100.0) / 10.0)) + 1)
     zw0, dzw, table = wind.grid(z_ground_msl - 100.0, top, n_tab)
@@ -378,3 +380,68 @@ def simulate_cluster(spec: ClusterSpec, *, altitude_msl: float = 1500.0, z_groun
     n = spec.canopies
     can = ys[:, 6:].reshape(len(t), n, 6)
     return ClusterDrop(spec, t, ys[:, 0:3], ys[:, 3:6], can[:, :, 0:3], can[:, :, 3:6], ten)
+
+
+def drop_log_columns(drop: ClusterDrop, wind: WindProfile, *, target_xy=(0.0, 0.0), rate_hz: float = 10.0) -> dict:
+    """Drop-log columns (docs/drop-log.md) of a cluster drop at rate_hz: the payload's position and velocity, the
+    attitude of the cluster's axis (from the canopies' centroid to the payload, as z_b; roll 0, no rates), neutral
+    risers, the wind at the payload, and each canopy's centre and riser tension (canopy<k>_x/y/z/tension_n)."""
+    from chute_env.droplog import resample
+
+    n = drop.spec.canopies
+    cols = {"t": drop.t, "x": drop.payload_p[:, 0] - target_xy[0], "y": drop.payload_p[:, 1] - target_xy[1],
+            "z": drop.payload_p[:, 2], "vx": drop.payload_v[:, 0], "vy": drop.payload_v[:, 1],
+            "vz": drop.payload_v[:, 2]}
+    axis = drop.payload_p - drop.canopy_p.mean(axis=1)
+    e = axis / np.linalg.norm(axis, axis=1, keepdims=True)  # z_b = (sin th sin psi, sin th cos psi, -cos th)
+    cols["pitch"] = np.arccos(np.clip(-e[:, 2], -1.0, 1.0))
+    cols["yaw"] = np.arctan2(e[:, 0], e[:, 1])
+    zero = np.zeros(len(drop.t))
+    cols.update({"roll": zero, "p": zero, "q": zero, "r": zero, "l1": zero, "l2": zero, "l3": zero, "l4": zero,
+                 "action": zero})
+    w = wind(drop.payload_p[:, 2])
+    cols["wx"], cols["wy"], cols["wz"] = w[:, 0], w[:, 1], zero
+    for k in range(n):
+        cols[f"canopy{k + 1}_x"] = drop.canopy_p[:, k, 0] - target_xy[0]
+        cols[f"canopy{k + 1}_y"] = drop.canopy_p[:, k, 1] - target_xy[1]
+        cols[f"canopy{k + 1}_z"] = drop.canopy_p[:, k, 2]
+        cols[f"canopy{k + 1}_tension_n"] = drop.tension[:, k]
+    return resample(cols, rate_hz)
+
+
+def drift(spec: ClusterSpec, wind: WindProfile, *, z_ground_msl: float, altitude_agl_m: float,
+          temperature_offset_k: float = 0.0, atmosphere: int = 0, dz: float = 5.0) -> np.ndarray:
+    """Horizontal drift (m) of the cluster from altitude_agl_m to the ground at its steady descent rate (the offset
+    of its full-open computed air release point, as :func:`chute_env.drift.carp_offset`)."""
+    z = z_ground_msl + np.arange(0.0, altitude_agl_m, dz) + 0.5 * dz
+    vd = np.array([steady_descent_rate(spec, air_density(zz, temperature_offset_k, atmosphere)) for zz in z])
+    return (wind(z)[:, :2] * (dz / vd)[:, None]).sum(axis=0)
+
+
+def fly_scenario(spec: ClusterSpec, scenario, *, name: str) -> tuple[ClusterDrop, dict, WindProfile]:
+    """A cluster dropped in a scenario's mean wind (its turbulence, thermals and forecast error are not modelled
+    here): released above the target plus the offset, at the cluster's own full-open CARP when the scenario says
+    so. Returns the drop, its summary (the keys of ``chute simulate``) and the wind."""
+    from chute_env.atmosphere import ATMOSPHERE_MODELS
+
+    dz, rel = scenario.drop_zone, scenario.release
+    wind = scenario.wind.profile(dz.elevation_m)
+    target = np.asarray(dz.target_m, dtype=float)
+    model = ATMOSPHERE_MODELS[scenario.atmosphere.model]
+    start = target + np.asarray(rel.offset_m, dtype=float)
+    if rel.at_carp:
+        start = start - drift(spec, wind, z_ground_msl=dz.elevation_m, altitude_agl_m=rel.altitude_agl_m,
+                              temperature_offset_k=scenario.atmosphere.temperature_offset_k, atmosphere=model)
+    drop = simulate_cluster(spec, altitude_msl=dz.elevation_m + rel.altitude_agl_m, z_ground_msl=dz.elevation_m,
+                            wind=wind, t_end=scenario.episode.time_limit_s,
+                            temperature_offset_k=scenario.atmosphere.temperature_offset_k, atmosphere=model,
+                            release_xy=(float(start[0]), float(start[1])), azimuth_rad=math.radians(rel.heading_deg))
+    p, v = drop.payload_p[-1], drop.payload_v[-1]
+    summary = {"landed": bool(p[2] <= dz.elevation_m + 1e-6),
+               "miss_distance_m": float(np.hypot(*(p[:2] - target))), "flight_time_s": float(drop.t[-1]),
+               "touchdown_point_m": [float(p[0]), float(p[1])], "touchdown_velocity_mps": [float(x) for x in v],
+               "actuations": 0, "system": name, "canopies": spec.canopies,
+               "max_flyout_deg": float(np.degrees(drop.flyout().max())),
+               "max_riser_tension_n": float(drop.tension.max()),
+               "turbulence": "not modelled (the cluster flies the scenario's mean wind)"}
+    return drop, summary, wind

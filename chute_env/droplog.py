@@ -30,7 +30,11 @@ TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "ya
 # True wind at the system (simulated logs only, m/s ENU); for a whole airdrop (chute airdrop) also the phase (code
 # in meta "phases": 0 separation, 1 deployment, 2 inflation, 3 descent), the riser force on the load (N) and the
 # canopy's projected diameter (m).
-OPTIONAL_COLUMNS = ("wx", "wy", "wz", "phase", "force_n", "canopy_diameter_m")
+# A cluster (chute simulate --system) also logs each canopy's centre (m, ENU as x, y, z) and riser tension (N).
+MAX_CLUSTER_CANOPIES = 8
+CLUSTER_COLUMNS = tuple(f"canopy{k}_{c}" for k in range(1, MAX_CLUSTER_CANOPIES + 1)
+                        for c in ("x", "y", "z", "tension_n"))
+OPTIONAL_COLUMNS = ("wx", "wy", "wz", "phase", "force_n", "canopy_diameter_m") + CLUSTER_COLUMNS
 HELD_COLUMNS = ("action", "phase")  # integer codes: held from their last change, never interpolated
 WIND_COLUMNS = ("z", "wx", "wy")
 WIND_OPTIONAL_COLUMNS = ("pressure_pa", "temperature_k", "rh")  # a sounding's thermodynamics, where it has them
@@ -44,6 +48,8 @@ COLUMN_RANGES = {
     "wx": (-100.0, 100.0), "wy": (-100.0, 100.0), "wz": (-100.0, 100.0),
     "phase": (0, 3), "force_n": (-1e7, 1e7), "canopy_diameter_m": (0.0, 200.0),
     "pressure_pa": (100.0, 120000.0), "temperature_k": (150.0, 350.0), "rh": (0.0, 1.05),
+    **{c: ((0.0, 1e8) if c.endswith("tension_n") else (-1000.0, 30000.0) if c.endswith("_z") else (-1e6, 1e6))
+       for c in CLUSTER_COLUMNS},
 }
 
 
@@ -279,8 +285,9 @@ def resample(columns: dict[str, np.ndarray], rate_hz: float) -> dict[str, np.nda
     """Columns on a uniform time grid t = 0, 1/rate, ... plus the last sample (linear; angles unwrapped)."""
     t = columns["t"]
     grid = np.arange(0.0, t[-1], 1.0 / rate_hz)
-    if len(grid) == 0 or grid[-1] < t[-1]:
-        grid = np.append(grid, t[-1])
+    if len(grid) and t[-1] - grid[-1] < 1e-6:  # the last sample within round-off of a grid time: one row, not two
+        grid = grid[:-1]
+    grid = np.append(grid, t[-1])
     return resample_at(columns, grid)
 
 

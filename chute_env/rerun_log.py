@@ -13,6 +13,8 @@ Layout (world = ENU metres, x east and y north of the target, z above the drop-z
     <drop>/system/payload             the A-22 container
     <drop>/air_velocity, <drop>/wind  arrows at O (m/s, drawn 5 s long)
     <drop>/predicted_landing          point, when the log has pred_x / pred_y columns
+    <drop>/cluster/canopies, risers   a cluster's canopies (spheres of the inflated diameter) and its risers from the
+                                      payload, per sample (logs with canopy<k>_x/y/z columns, chute simulate --system)
     <drop>/events                     text: release, each command change, touchdown with the miss; for a whole
                                       airdrop also each phase, the snatch, stage peaks, cutters and full open
     <drop>/plots/<name>               scalars: altitude_agl, descent_rate, distance_to_target, l1..l4, action,
@@ -170,7 +172,8 @@ def _riser_colors(l: np.ndarray) -> np.ndarray:
 
 
 def log_drop(rec, cols: dict, *, z_ground: float, system: SystemParams | None = None, prefix: str = "drop",
-             color=None, wind_profile=None, miss_m: float | None = None, events=None) -> None:
+             color=None, wind_profile=None, miss_m: float | None = None, events=None,
+             canopy_radius_m: float = 6.3) -> None:
     """Log one drop given drop-log columns (t, x, y, z, ... as in docs/drop-log.md; x/y from the target);
     ``events``: a whole airdrop's meta events ({t_s, event, value})."""
     rr = _rr()
@@ -185,7 +188,10 @@ def log_drop(rec, cols: dict, *, z_ground: float, system: SystemParams | None = 
     ok = np.all(np.isfinite(pos), axis=1)
     rec.log(f"{prefix}/trail", rr.LineStrips3D([pos[ok]], colors=[color], radii=0.6), static=True)
 
-    att = _attitude_rows(cols, t, ok)
+    cluster = [k for k in range(1, 9) if f"canopy{k}_x" in cols]
+    att = None if cluster else _attitude_rows(cols, t, ok)  # a cluster is drawn canopy by canopy, not as one G-12
+    if cluster:
+        _log_cluster(rec, prefix, cols, t, pos, ok, cluster, z_ground, canopy_radius_m, color)
     if att is not None:
         _log_attitude(rec, prefix, cols, t, pos, ok, att, geo, color, z_ground, wind_profile)
     _scalars(rec, f"{prefix}/plots/altitude_agl", t[ok], pos[ok, 2])
@@ -209,6 +215,23 @@ def log_drop(rec, cols: dict, *, z_ground: float, system: SystemParams | None = 
         rec.send_columns(f"{prefix}/system/canopy", indexes=[rr.TimeColumn("sim_time", duration=t[m])],
                          columns=rr.Transform3D.columns(scale=np.repeat(scale[:, None], 3, axis=1)))
     _log_events(rec, prefix, t, cols, miss_m, events)
+
+
+def _log_cluster(rec, prefix: str, cols: dict, t, pos, ok, canopies, z_ground: float, radius: float, color) -> None:
+    """Each canopy as a sphere at its centre and each riser as a line from the payload, at the log's times."""
+    rr = _rr()
+    c = np.stack([np.stack([cols[f"canopy{k}_x"], cols[f"canopy{k}_y"], np.asarray(cols[f"canopy{k}_z"]) - z_ground],
+                           axis=1) for k in canopies], axis=1).astype(float)  # (T, N, 3)
+    rows = ok & np.all(np.isfinite(c), axis=(1, 2))
+    n = len(canopies)
+    times = [rr.TimeColumn("sim_time", duration=t[rows])]
+    rec.send_columns(f"{prefix}/follow", indexes=times, columns=rr.Transform3D.columns(translation=pos[rows]))
+    rec.send_columns(f"{prefix}/cluster/canopies", indexes=times, columns=rr.Points3D.columns(
+        positions=c[rows].reshape(-1, 3), radii=np.full(rows.sum() * n, radius),
+        colors=np.tile([*color, 160], (rows.sum() * n, 1))).partition([n] * int(rows.sum())))
+    strips = np.stack([np.repeat(pos[rows][:, None, :], n, axis=1), c[rows]], axis=2).reshape(-1, 2, 3)
+    rec.send_columns(f"{prefix}/cluster/risers", indexes=times, columns=rr.LineStrips3D.columns(
+        strips=strips, radii=np.full(len(strips), 0.1)).partition([n] * int(rows.sum())))
 
 
 def _scalars(rec, path: str, t: np.ndarray, v: np.ndarray) -> None:
@@ -378,9 +401,14 @@ def log_drop_log(rec, log, *, prefix: str = "drop", color=None) -> None:
     if len(log.wind.get("z", [])) >= 1:
         wind = WindProfile(log.wind["z"], np.stack([log.wind["wx"], log.wind["wy"]], axis=1))
     miss = (meta.get("summary") or {}).get("miss_distance_m")
+    radius = 6.3
+    cl = meta.get("cluster")
+    if isinstance(cl, dict) and isinstance((cl.get("canopy") or {}).get("reference_area_m2"), (int, float)):
+        radius = 0.648 * math.sqrt(cl["canopy"]["reference_area_m2"] / math.pi)  # the inflated canopy's radius
+    events = meta.get("events") if isinstance(meta.get("events"), list) else None
     log_drop(rec, log.trajectory, z_ground=float(meta.get("drop_zone_elevation_m", 0.0)),
-             system=system_from_meta(meta), prefix=prefix, color=color, wind_profile=wind, miss_m=miss,
-             events=meta.get("events") if isinstance(meta.get("events"), list) else None)
+             system=None if isinstance(cl, dict) else system_from_meta(meta), prefix=prefix, color=color,
+             wind_profile=wind, miss_m=miss, events=events, canopy_radius_m=radius)
 
 
 class EpisodeRecorder:

@@ -164,3 +164,30 @@ def test_bad_clusters_name_the_cause():
     for n in (0, 9):
         with pytest.raises(ValueError, match="canopies"):
             ClusterSpec.model_validate({**spec.model_dump(), "canopies": n})
+
+
+def test_cli_simulate_a_cluster_writes_every_canopy(tmp_path, capsys):
+    """chute simulate --system: the usual drop log of the payload plus each canopy's centre and riser tension, and
+    a recording with every canopy and riser and the close-up's follow point."""
+    import json
+
+    from chute_env.cli import main
+    from chute_env.droplog import read_drop_log
+
+    out = tmp_path / "drop"
+    assert main(["simulate", "--system", "g12x3", "--scenario", "calm", "--out", str(out),
+                 "--rrd", str(out / "drop.rrd")]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["landed"] and s["canopies"] == 3 and s["max_riser_tension_n"] > 0
+    tr = read_drop_log(out).trajectory
+    for k in (1, 2, 3):
+        assert np.all(np.isfinite(tr[f"canopy{k}_z"])) and np.all(tr[f"canopy{k}_z"] > tr["z"])  # above the payload
+        assert np.all(tr[f"canopy{k}_tension_n"] >= 0)
+    assert "canopy4_x" not in tr
+    rr = pytest.importorskip("rerun")  # noqa: F841
+    from tests.test_rerun import read_entities
+
+    ents = read_entities(out / "drop.rrd")
+    assert {"/drop/cluster/canopies", "/drop/cluster/risers", "/drop/follow"} <= set(ents)
+    assert main(["simulate", "--system", "g12x3", "--controller", "heuristic", "--out", str(tmp_path / "x")]) == 2
+    assert "no steerable risers" in capsys.readouterr().err and not (tmp_path / "x").exists()
