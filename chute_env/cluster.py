@@ -445,3 +445,48 @@ def fly_scenario(spec: ClusterSpec, scenario, *, name: str) -> tuple[ClusterDrop
                "max_riser_tension_n": float(drop.tension.max()),
                "turbulence": "not modelled (the cluster flies the scenario's mean wind)"}
     return drop, summary, wind
+
+
+@dataclass(frozen=True)
+class Maypole:
+    """A two-canopy maypole orbit (Orion Sec. IV): flyout Phi (rad), the normal-force coefficient holding it, the
+    dynamic pressure and descent speed of Eq. 51, the orbit radius R = L sin Phi (m) and the rate Omega of Eq. 48
+    (rad/s)."""
+
+    flyout_rad: float
+    cn: float
+    q_pa: float
+    speed_mps: float
+    radius_m: float
+    omega_rps: float
+
+
+def maypole(spec: ClusterSpec, flyout_rad: float, cn: float, *, rho: float) -> Maypole:
+    """The steady maypole of a two-canopy cluster with normal-force coefficient ``cn`` at ``flyout_rad``: Eq. 51 gives
+    the dynamic pressure that carries the weights, q = (2 W_C + W_L) / (2 S (C_N sin Phi + C_A cos Phi)), and
+    Eq. 48 the orbit rate, Omega = sqrt((q S C_N - W_C sin Phi) / (m_C R cos Phi)), R = L sin Phi."""
+    c = spec.canopy
+    s, w_c, w_l = c.reference_area_m2, c.dry_mass_kg * G, spec.payload_mass_kg * G
+    ca = c.aero.ca0 if c.aero.model == "orion" else c.aero.cd0
+    q = (2.0 * w_c + w_l) / (2.0 * s * (cn * math.sin(flyout_rad) + ca * math.cos(flyout_rad)))
+    radius = c.riser_length_m * (1.0 + STATIC_STRETCH) * math.sin(flyout_rad)
+    lift = q * s * cn - w_c * math.sin(flyout_rad)
+    if lift <= 0.0:
+        raise ConfigError(f"no maypole at C_N = {cn}: the normal force {q * s * cn:.0f} N does not exceed the canopy "
+                          f"weight's share {w_c * math.sin(flyout_rad):.0f} N")
+    omega = math.sqrt(lift / (c.total_mass_kg * radius * math.cos(flyout_rad)))
+    return Maypole(flyout_rad, cn, q, math.sqrt(2.0 * q / rho), radius, omega)
+
+
+def maypole_state(spec: ClusterSpec, orbit: Maypole, altitude_msl: float) -> np.ndarray:
+    """The cluster state on the orbit: the payload descending at the orbit's speed, each canopy at the flyout on its
+    riser with the orbit's tangential speed Omega R added (anticlockwise seen from above)."""
+    v = np.array([0.0, 0.0, -orbit.speed_mps])
+    y = initial_state(spec, release_u=np.array([0.0, 0.0, altitude_msl]), velocity_u=v, flyout_rad=orbit.flyout_rad)
+    for k in range(spec.canopies):
+        b = 6 + 6 * k
+        rad = y[b:b + 3] - y[0:3]
+        rad[2] = 0.0
+        r = float(np.linalg.norm(rad))
+        y[b + 3:b + 6] = v + orbit.omega_rps * r * np.cross([0.0, 0.0, 1.0], rad / r)
+    return y

@@ -191,3 +191,28 @@ def test_cli_simulate_a_cluster_writes_every_canopy(tmp_path, capsys):
     assert {"/drop/cluster/canopies", "/drop/cluster/risers", "/drop/follow"} <= set(ents)
     assert main(["simulate", "--system", "g12x3", "--controller", "heuristic", "--out", str(tmp_path / "x")]) == 2
     assert "no steerable risers" in capsys.readouterr().err and not (tmp_path / "x").exists()
+
+
+def test_maypole_orbit_holds_at_orion_eq_47():
+    """Sec. IV: two canopies circling at the flights' 0.26 rad flyout (a 60 ft orbit) are held by C_N = 0.03
+    (Eq. 47) at the rate of Eq. 48 and the descent of Eq. 51: flown from that state for three revolutions (Orion's
+    alpha' = theta', no damping), the orbit keeps its radius within 2 % and its rate within 1 %."""
+    from chute_env.cluster import canopy_rows, fly_cluster, maypole, maypole_state
+
+    spec0 = cluster_spec("orion2")
+    a0, phi, cn = 0.23, 0.26, 0.03
+    spec = _with(spec0, cn_alpha_per_rad=cn * 2 * a0**2 / (phi**3 - a0**2 * phi), cn_alphadot_s=0.0)
+    orbit = maypole(spec, phi, cn, rho=air_density(1500.0, 0.0, 0))
+    assert orbit.radius_m / FT == pytest.approx(60.0, rel=0.03)
+    y0 = maypole_state(spec, orbit, 1500.0)
+    z0, dz, tab = WindProfile.uniform(0.0, 0.0).grid(-100.0, 3000.0, 10)
+    t_end = 3 * 2 * math.pi / orbit.omega_rps
+    t, ys, _ = fly_cluster(y0, 0.0, t_end, 0.02, 5, -1e9, canopy_rows(spec, proximity=False, alpha_from_system=True),
+                           spec.payload_mass_kg, 0.0, 0.0, 0, z0, dz, tab)
+    rel = ys[:, 6:8] - ys[:, 0:2]
+    r = np.hypot(rel[:, 0], rel[:, 1])
+    assert np.all(np.abs(r / orbit.radius_m - 1.0) < 0.02)
+    turns = abs(np.unwrap(np.arctan2(rel[:, 0], rel[:, 1]))[-1]) / (2 * math.pi)
+    assert turns == pytest.approx(3.0, rel=0.01)
+    with pytest.raises(ConfigError, match="no maypole"):
+        maypole(spec, phi, 0.0001, rho=1.0)
