@@ -557,18 +557,42 @@ def _cmd_carp(args) -> int:
     return 0
 
 
+def _cluster_modes(args) -> int:
+    from chute_env.cluster import cluster_modes, cluster_spec
+
+    if args.effect or args.payload_mass is not None or args.plot:
+        raise ValueError(f"--system {args.system}: --effect, --payload-mass and --plot are for single canopies")
+    y, ms = cluster_modes(cluster_spec(args.system), args.altitude_m)
+    rep = {"system": args.system, "altitude_m": args.altitude_m,
+           "trim": {"speed_mps": float(-y[5]), "alpha_deg": None, "glide": False}, "modes": [m.as_dict() for m in ms],
+           "lester": None}
+    if args.json:
+        print(json.dumps(rep, indent=2))
+        return 0
+    print(f"chute modes: cluster {args.system} at {args.altitude_m:.0f} m MSL, steady descent at {-y[5]:.2f} m/s")
+    print(f"  {'mode':<48}{'freq (Hz)':>10}{'period (s)':>12}{'damping':>9}")
+    for m in rep["modes"]:
+        per = "-" if m["period_s"] is None else f"{m['period_s']:.2f}"
+        print(f"  {m['name']:<48}{m['frequency_hz']:>10.4f}{per:>12}{m['damping_ratio']:>9.3f}")
+    return 0
+
+
 def _cmd_modes(args) -> int:
+    from chute_env.cluster import shipped_clusters
     from chute_env.effects import parse_effect
     from chute_env.fileio import atomic_write
     from chute_env.modes import modes_report, plot_modes_vs_altitude
     from chute_env.params import SystemParams, load_system
 
+    if args.system in shipped_clusters():
+        return _cluster_modes(args)
     if args.system in (None, "g12"):
         system, name = SystemParams.default(), "g12"
     elif args.system.endswith((".yaml", ".yml")):
         system, name = load_system(Path(args.system)), args.system
     else:
-        raise ValueError(f"--system {args.system!r}: allowed 'g12' (the G-12/A-22 of the paper) or a system YAML path")
+        raise ValueError(f"--system {args.system!r}: allowed 'g12' (the G-12/A-22 of the paper), a cluster "
+                         f"({', '.join(sorted(shipped_clusters()))}) or a system YAML path")
     if args.payload_mass is not None:
         system = system.with_payload(mass_kg=args.payload_mass)
     effects = tuple(parse_effect(e) for e in args.effect)
@@ -780,7 +804,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=_cmd_carp)
 
     mo = add("modes", help="trim, linearize the compiled model and list its modes (pendulum, heave, yaw, ...)")
-    mo.add_argument("--system", help="'g12' (default) or a system YAML path")
+    mo.add_argument("--system", help="'g12' (default), a cluster (orion2, g12x2, g12x3) or a system YAML path")
     mo.add_argument("--payload-mass", type=float, help="payload mass (kg)")
     mo.add_argument("--altitude-m", type=float_in(-500.0, 15000.0), default=1000.0, help="altitude (m MSL)")
     mo.add_argument("--effect", action="append", default=[], help="NAME:param=value,... applied to the model "

@@ -490,3 +490,85 @@ def maypole_state(spec: ClusterSpec, orbit: Maypole, altitude_msl: float) -> np.
         r = float(np.linalg.norm(rad))
         y[b + 3:b + 6] = v + orbit.omega_rps * r * np.cross([0.0, 0.0, 1.0], rad / r)
     return y
+
+
+def cluster_trim(spec: ClusterSpec, altitude_msl: float, *, settle_s: float = 200.0, proximity: bool = True,
+                 alpha_from_system: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """The steady symmetric descent of a cluster near ``altitude_msl`` in calm air (flown from its default start
+    until it settles): the state y and the canopy rows it was flown with."""
+    start = altitude_msl + 10.0 * settle_s
+    d = simulate_cluster(spec, altitude_msl=start, t_end=settle_s, proximity=proximity,
+                         alpha_from_system=alpha_from_system, record_every=1)
+    y = np.concatenate([d.payload_p[-1], d.payload_v[-1]] + [np.concatenate([d.canopy_p[-1, k], d.canopy_v[-1, k]])
+                                                               for k in range(spec.canopies)])
+    return y, canopy_rows(spec, proximity=proximity, alpha_from_system=alpha_from_system)
+
+
+def _name_cluster_mode(vec: np.ndarray, y: np.ndarray, n: int, lam: complex) -> str:
+    """A cluster mode's name from its eigenvector: how the canopies move relative to the payload on the ring (out
+    together: scissors; round the axis together: maypole; all one way: pendulum; along the risers: riser stretch),
+    or the payload's heave, or a neutral motion of the whole system."""
+    pl = vec[0:3]
+    score = {"scissors": 0.0, "maypole": 0.0, "pendulum": 0.0, "riser stretch": 0.0}
+    net = np.zeros(3, dtype=complex)
+    for k in range(n):
+        b = 6 + 6 * k
+        rel = vec[b:b + 3] - pl
+        off = y[b:b + 3] - y[0:3]
+        e = -off / np.linalg.norm(off)
+        rad = np.array([off[0], off[1], 0.0])
+        u = rad / np.linalg.norm(rad) if np.linalg.norm(rad) > 1e-9 else np.array([1.0, 0.0, 0.0])
+        tng = np.cross([0.0, 0.0, 1.0], u)
+        score["scissors"] += rel @ u / n
+        score["maypole"] += rel @ tng / n
+        score["riser stretch"] += rel @ e / n
+        net += np.array([rel[0], rel[1], 0.0]) / n
+    score = {k: abs(v) for k, v in score.items()}
+    score["pendulum"] = float(np.linalg.norm(net))
+    heave = abs(pl[2])
+    top = max(score, key=score.get)
+    if abs(lam) < 1e-6:
+        big = score["maypole"] > 1e-3 * np.abs(vec).max()
+        if score["maypole"] >= max(score["scissors"], score["pendulum"]) and big:
+            return "maypole (rotation about the vertical, neutral)"
+        return "translation (neutral)"
+    if heave > 2.0 * score[top]:
+        return "altitude (through the density)" if abs(lam) < 0.01 else "heave"
+    if top == "pendulum":
+        return "pendulum" if abs(lam.imag) > 1e-9 else "pendulum subsidence"
+    return top if abs(lam.imag) > 1e-9 or top == "riser stretch" else f"{top} subsidence"
+
+
+def cluster_modes(spec: ClusterSpec, altitude_msl: float = 1000.0, **kw):
+    """The modes of a cluster in steady descent: the numerical Jacobian of the compiled rates (the same function the
+    simulation integrates) at the settled state, its eigenvalues, each named from its eigenvector. Returns (the
+    trim state, list of :class:`chute_env.modes.Mode`); shapes are the named motions' shares."""
+    from chute_env.modes import Mode
+
+    y, cp = cluster_trim(spec, altitude_msl, **kw)
+    z0, dz, tab = WindProfile.uniform(0.0, 0.0).grid(-100.0, altitude_msl + 5000.0, 50)
+    n, m = spec.canopies, len(y)
+    out, ten = np.empty(m), np.empty(n)
+
+    def rates(x):
+        cluster_rates(x, 0.0, cp, spec.payload_mass_kg, spec.payload_cds_m2, 0.0, 0, z0, dz, tab, out, ten)
+        return out.copy()
+
+    jac = np.empty((m, m))
+    for k in range(m):
+        h = 1e-5 * max(1.0, abs(y[k])) if k % 6 < 3 else 1e-6
+        e = np.zeros(m)
+        e[k] = h
+        jac[:, k] = (rates(y + e) - rates(y - e)) / (2.0 * h)
+    lam, vec = np.linalg.eig(jac)
+    modes = []
+    for k in np.argsort(np.abs(lam)):
+        lk = complex(lam[k])
+        if lk.imag < -1e-9:
+            continue
+        name = _name_cluster_mode(vec[:, k], y, n, lk)
+        wn = abs(lk)
+        f = lk.imag / (2 * math.pi)
+        modes.append(Mode(name, lk, f, 1.0 / f if f > 1e-9 else None, -lk.real / wn if wn > 1e-9 else 0.0,
+                          math.log(2.0) / -lk.real if abs(lk.real) > 1e-9 else None, {}))
+    return y, modes

@@ -216,3 +216,20 @@ def test_maypole_orbit_holds_at_orion_eq_47():
     assert turns == pytest.approx(3.0, rel=0.01)
     with pytest.raises(ConfigError, match="no maypole"):
         maypole(spec, phi, 0.0001, rho=1.0)
+
+
+def test_chute_modes_names_the_cluster_modes(capsys):
+    """chute modes --system orion2: the Jacobian of the compiled cluster rates at the settled descent, its modes
+    named from the eigenvectors: scissors, pendulum, maypole (a neutral rotation about the vertical), riser
+    stretch. (The payload's heave couples with the flyout here, as Orion's Fig. 4 shows, and is named by the
+    larger part.)"""
+    import json
+
+    from chute_env.cli import main
+
+    assert main(["modes", "--system", "orion2", "--json"]) == 0
+    names = [m["name"] for m in json.loads(capsys.readouterr().out)["modes"]]
+    for word in ("scissors", "pendulum", "maypole", "riser stretch"):
+        assert any(word in n for n in names), (word, names)
+    assert main(["modes", "--system", "orion2", "--plot", "x.png"]) == 2
+    assert "single canopies" in capsys.readouterr().err
