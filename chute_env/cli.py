@@ -178,6 +178,8 @@ def _cmd_bench(args) -> int:
         print(f"whole airdrop, ramp to touchdown from 1,500 m: G-12D {res['airdrop_g12d_pilot_chute_wall_s'] * 1e3:.1f}"
               f" ms (6-DoF descent), G-11A {res['airdrop_g11a_extraction_wall_s'] * 1e3:.1f} ms (point mass); "
               f"the opening alone {res['airdrop_opening_wall_s'] * 1e3:.1f} ms")
+        print(f"cluster drops from 1,500 m: g12x2 {res['cluster_g12x2_wall_s'] * 1e3:.1f} ms, g12x3 "
+              f"{res['cluster_g12x3_wall_s'] * 1e3:.1f} ms, orion2 {res['cluster_orion2_wall_s'] * 1e3:.1f} ms")
     return 0
 
 

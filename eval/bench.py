@@ -63,6 +63,24 @@ def time_airdrop(repeats: int = 3) -> dict:
     return out
 
 
+def time_clusters(repeats: int = 3) -> dict:
+    """Best wall time (s) of whole cluster drops from 1,500 m AGL in calm air (chute_env.cluster): two and three
+    G-12s and Orion's two mains."""
+    from chute_env.cluster import cluster_spec, simulate_cluster
+
+    out = {}
+    for name in ("g12x2", "g12x3", "orion2"):
+        spec = cluster_spec(name)
+        simulate_cluster(spec, altitude_msl=1650.0, z_ground_msl=150.0, t_end=3000.0)  # compile / warm up
+        best = np.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            simulate_cluster(spec, altitude_msl=1650.0, z_ground_msl=150.0, t_end=3000.0)
+            best = min(best, time.perf_counter() - t0)
+        out[f"cluster_{name}_wall_s"] = best
+    return out
+
+
 def time_batch(batch_size: int, seconds: float, repeats: int = 3) -> float:
     """Physics (RK4) steps per second for batch_size default drops over ``seconds`` of flight, actions varying."""
     scenario = load_scenario("default")
@@ -109,4 +127,5 @@ def run_bench(batch_size: int = 1024, batch_seconds: float = 20.0, repeats: int 
         "batch_size": batch_size,
         "threads": numba.get_num_threads(),
         **time_airdrop(repeats),
+        **time_clusters(repeats),
     }
