@@ -46,6 +46,10 @@ OBS_INDEX = {f[0]: i for i, f in enumerate(OBSERVATION_FIELDS)}
 OBS_LOW = np.array([f[3] for f in OBSERVATION_FIELDS], dtype=np.float32)
 OBS_HIGH = np.array([f[4] for f in OBSERVATION_FIELDS], dtype=np.float32)
 N_OBS = len(OBSERVATION_FIELDS)
+# Typical magnitudes of the fields (km for distances, 10 m/s for velocities and winds, 1 for angles, rates and
+# lengths): obs / OBS_UNIT_SCALE is of order one, for learners without a running normalization (the RLlib backend).
+OBS_UNIT_SCALE = np.array([1000.0, 1000.0, 1000.0, 10.0, 10.0, 10.0] + [1.0] * 11 + [10.0, 10.0, 1000.0, 1000.0],
+                          dtype=np.float32)
 FORECAST_SPACING_M = 10.0
 
 

@@ -62,6 +62,8 @@ class TrainConfig(_Frozen):
                       description="run name: a name, not a path (letters, digits, _ . -)")
     env_id: str = "chute_env/Landing-v0"
     env_kwargs: dict = {}
+    backend: Literal["sb3", "rllib"] = Field("sb3", description="sb3 (Stable-Baselines3) or rllib (PPO on RLlib, the "
+                                             "[rllib] extra; chute_env.train.rllib_backend)")
     algo: Literal["PPO", "A2C", "DQN", "QRDQN", "RecurrentPPO"] = "PPO"
     policy: str = "MlpPolicy"
     policy_kwargs: dict = {}

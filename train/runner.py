@@ -130,6 +130,8 @@ def train(cfg: TrainConfig | None = None, *, runs_root: Path = Path("runs"), res
     cannot be built leaves no run folder behind."""
     import torch
 
+    if resume is None and cfg is not None and cfg.backend == "rllib":
+        return _train_rllib(cfg, Path(runs_root))
     if resume is not None:
         cfg, run_dir, ckpt = _resumable(Path(resume), trust)
     else:
@@ -159,6 +161,22 @@ def train(cfg: TrainConfig | None = None, *, runs_root: Path = Path("runs"), res
         raise
     _save_final(model, run_dir, evaluator.history)
     return run_dir
+
+
+def _train_rllib(cfg: TrainConfig, runs_root: Path) -> Path:
+    """A run on the RLlib backend (:mod:`chute_env.train.rllib_backend`); a run that fails to start leaves no
+    folder."""
+    from chute_env.agents.rllib_policy import import_rllib
+    from chute_env.train.rllib_backend import check_rllib_config, train_rllib
+
+    import_rllib()
+    check_rllib_config(cfg)
+    run_dir = new_run_dir(cfg, runs_root)
+    try:
+        return train_rllib(cfg, run_dir)
+    except BaseException:
+        _remove_run_dir(run_dir, runs_root)
+        raise
 
 
 def train_task(job: tuple) -> dict:
