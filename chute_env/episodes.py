@@ -129,7 +129,8 @@ def _from_aircraft(sc: Scenario, truth: WindProfile, forecast: WindProfile, targ
 
     rel, dz = sc.release, sc.drop_zone
     spec = AirdropSpec(canopy="g12d", deployment=rel.deployment, load_mass_kg=sc.system.masses.payload_kg,
-                       altitude_agl_m=rel.altitude_agl_m, airspeed_kt=rel.airspeed_kt, heading_deg=rel.heading_deg)
+                       altitude_agl_m=rel.altitude_agl_m, airspeed_kt=rel.airspeed_kt, heading_deg=rel.heading_deg,
+                       system=sc.system)
     weather = Weather(wind=truth, z_ground_msl=dz.elevation_m, temperature_offset_k=sc.atmosphere.temperature_offset_k,
                       atmosphere=sc.atmosphere.model, turbulence=sc.turbulence.severity,
                       turbulence_scale=sc.turbulence.intensity_scale, turbulence_model=sc.turbulence.model)

@@ -318,3 +318,16 @@ def test_aircraft_scenario_episodes_start_at_full_open():
     assert ep.setup.t0_s == pytest.approx(ep.airdrop["time_to_full_open_s"])
     assert np.allclose(ep.setup.velocity_u, ep.airdrop["full_open"]["velocity_mps"])
     assert np.linalg.norm(ep.setup.velocity_u[:2] - ep.setup.wind(ep.setup.release_u[2])[:2]) > 3.0  # still moving
+
+
+def test_the_descent_flies_the_spec_s_system():
+    """AirdropSpec.system is the 6-DoF system of the descent and of the CARP's planning flights (an aircraft
+    scenario passes its own): more drag area, a slower descent, a longer flight."""
+    from chute_env.params import SystemParams
+
+    base = SystemParams.default().with_payload(mass_kg=998.0)
+    draggy = base.model_copy(update={"aero": base.aero.model_copy(update={"k_cd0": 1.5})})
+    a = fly_airdrop(AirdropSpec("g12d", "pilot-chute", altitude_agl_m=800.0, system=base), record=False)
+    b = fly_airdrop(AirdropSpec("g12d", "pilot-chute", altitude_agl_m=800.0, system=draggy), record=False)
+    assert b.summary["flight_time_s"] > 1.05 * a.summary["flight_time_s"]
+    assert b.summary["time_to_full_open_s"] == a.summary["time_to_full_open_s"]  # the opening is the catalogue's

@@ -59,11 +59,10 @@ def drift_to_ground(spec: AirdropSpec, weather: Weather, dz: float = 5.0) -> np.
     """Horizontal drift (m) of a drop released fully open at the aircraft's altitude and descending at its steady
     rate: sum of w(z) dz / V_d(z) (the full-open-only CARP's offset, as :func:`chute_env.drift.carp_offset`)."""
     from chute_env.drift import carp_offset
-    from chute_env.params import SystemParams
 
     rig = spec.rigging()
     if rig.descent == "g12":
-        return carp_offset(SystemParams.default().with_payload(mass_kg=rig.m_load_kg), weather.wind,
+        return carp_offset(spec.descent_system(rig), weather.wind,
                            z_ground_msl=weather.z_ground_msl, altitude_agl_m=spec.altitude_agl_m,
                            temperature_offset_k=weather.temperature_offset_k, atmosphere=weather.atmosphere, dz=dz)
     z = weather.z_ground_msl + np.arange(0.0, spec.altitude_agl_m, dz) + 0.5 * dz

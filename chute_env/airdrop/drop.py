@@ -29,7 +29,8 @@ DESCENT_DT_S = 0.02  # point-mass descent step
 class AirdropSpec:
     """What is dropped, and from where: canopy and deployment (catalogue names), the load (catalogue name and
     mass, default the catalogue's), the aircraft's altitude above the drop zone (m), airspeed (kt) and heading
-    (deg from north towards east), the ramp's horizontal position (m ENU from the target), and reefed stages."""
+    (deg from north towards east), the ramp's horizontal position (m ENU from the target), reefed stages, and the
+    6-DoF system of a G-12 descent."""
 
     canopy: str = "g12d"
     deployment: str = "pilot-chute"
@@ -40,6 +41,10 @@ class AirdropSpec:
     heading_deg: float = 0.0
     release_xy_m: tuple[float, float] = (0.0, 0.0)
     reefing: Reefing | None = None
+    system: SystemParams | None = None  # the G-12's 6-DoF system for the descent; None: the paper's, with the load
+
+    def descent_system(self, rig: Rigging) -> SystemParams:
+        return self.system if self.system is not None else SystemParams.default().with_payload(mass_kg=rig.m_load_kg)
 
     def rigging(self) -> Rigging:
         return rigging(self.canopy, self.deployment, load=self.load, load_mass_kg=self.load_mass_kg)
@@ -121,12 +126,12 @@ def descent_setup(op: Opening, weather: Weather, *, system: SystemParams, rng: n
                      rng=rng if rng is not None else np.random.default_rng(0), t0_s=op.t, thermals=thermals)
 
 
-def g12_descent(op: Opening, rig: Rigging, weather: Weather, *, rng: np.random.Generator | None = None,
+def g12_descent(op: Opening, system: SystemParams, weather: Weather, *, rng: np.random.Generator | None = None,
                 record: bool = True, max_time_s: float = 3000.0):
     """The 6-DoF G-12 descent from the full-open state, risers neutral: a Simulator holding the one drop."""
     from chute_env.simulator import Simulator
 
-    setup = descent_setup(op, weather, system=SystemParams.default().with_payload(mass_kg=rig.m_load_kg), rng=rng)
+    setup = descent_setup(op, weather, system=system, rng=rng)
     sim = Simulator(physics_dt=0.05, decision_dt=1.0, record=record, max_time_s=op.t + max_time_s)
     sim.reset([setup])
     while not (sim.done[0] or sim.truncated[0]):
@@ -145,9 +150,10 @@ def point_mass_descent(op: Opening, rig: Rigging, weather: Weather, air: Air) ->
     return tr
 
 
-def _descent_columns(op: Opening, rig: Rigging, weather: Weather, air: Air, rng, record: bool) -> dict:
+def _descent_columns(op: Opening, rig: Rigging, weather: Weather, air: Air, rng, record: bool,
+                     system: SystemParams) -> dict:
     if rig.descent == "g12":
-        sim = g12_descent(op, rig, weather, rng=rng, record=record)
+        sim = g12_descent(op, system, weather, rng=rng, record=record)
         s = sim.summary(0)
         cols = ({k: v for k, v in sim.trajectory(0).items() if k != "state"} if record else {})
         return {"columns": cols, "touchdown": np.array(s["touchdown_point_m"]), "t_end": s["flight_time_s"],
@@ -169,7 +175,7 @@ def fly_airdrop(spec: AirdropSpec, weather: Weather | None = None, *, target_xy=
     rel = Release(np.array([spec.release_xy_m[0], spec.release_xy_m[1], z_release]), spec.airspeed_kt * KT,
                   math.radians(spec.heading_deg))
     op = open_canopy(rig, rel, air, reefing=spec.reefing, z_ground_msl=weather.z_ground_msl)
-    d = _descent_columns(op, rig, weather, air, rng, record)
+    d = _descent_columns(op, rig, weather, air, rng, record, spec.descent_system(rig))
     summary = opening_summary(op, rel, air)
     summary.update({
         "canopy": rig.canopy, "deployment": rig.deployment, "load": rig.load, "load_mass_kg": rig.m_load_kg,
