@@ -9,7 +9,7 @@ policy_kwargs: {net_arch: [64, 64]}
 n_envs: 8
 normalize: {enabled: false}
 observation_frame: heading
-total_timesteps: 400000
-hyperparams: {n_steps: 256, batch_size: 256, n_epochs: 6, learning_rate: 0.0003, gamma: 0.995}
-eval: {freq_steps: 50000, seed: 900000, episodes: 20}
+total_timesteps: 1200000
+hyperparams: {n_steps: 512, batch_size: 256, n_epochs: 6, learning_rate: 0.0003, gamma: 0.995, ent_coef: 0.01}
+eval: {freq_steps: 200000, seed: 900000, episodes: 20}
 seed: 0
