@@ -32,6 +32,7 @@ from numba import njit
 from pydantic import Field
 
 from chute_env.atmosphere import air_density
+from chute_env.drift import drift as drift_integral
 from chute_env.params import ConfigError, _Frozen, read_yaml, validate_model
 from chute_env.wind import WindProfile, mean_wind_and_slope_at
 
@@ -412,10 +413,10 @@ def drop_log_columns(drop: ClusterDrop, wind: WindProfile, *, target_xy=(0.0, 0.
 def drift(spec: ClusterSpec, wind: WindProfile, *, z_ground_msl: float, altitude_agl_m: float,
           temperature_offset_k: float = 0.0, atmosphere: int = 0, dz: float = 5.0) -> np.ndarray:
     """Horizontal drift (m) of the cluster from altitude_agl_m to the ground at its steady descent rate (the offset
-    of its full-open computed air release point, as :func:`chute_env.drift.carp_offset`)."""
-    z = z_ground_msl + np.arange(0.0, altitude_agl_m, dz) + 0.5 * dz
-    vd = np.array([steady_descent_rate(spec, air_density(zz, temperature_offset_k, atmosphere)) for zz in z])
-    return (wind(z)[:, :2] * (dz / vd)[:, None]).sum(axis=0)
+    of its full-open computed air release point, :func:`chute_env.drift.drift`)."""
+    return drift_integral(wind, lambda rho: steady_descent_rate(spec, rho), z_ground_msl=z_ground_msl,
+                    altitude_agl_m=altitude_agl_m, temperature_offset_k=temperature_offset_k,
+                    atmosphere_model=atmosphere, dz=dz)
 
 
 def fly_scenario(spec: ClusterSpec, scenario, *, name: str) -> tuple[ClusterDrop, dict, WindProfile]:

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from chute_env.airdrop.drop import AirdropSpec, Weather, fly_airdrop
-from chute_env.atmosphere import ATMOSPHERE_MODELS, air_density
+from chute_env.atmosphere import ATMOSPHERE_MODELS
+from chute_env.drift import carp_offset, drift
 
 TOLERANCE_M = 0.5
 MAX_ITERATIONS = 8
@@ -58,19 +59,16 @@ class CarpSolution:
 def drift_to_ground(spec: AirdropSpec, weather: Weather, dz: float = 5.0) -> np.ndarray:
     """Horizontal drift (m) of a drop released fully open at the aircraft's altitude and descending at its steady
     rate: sum of w(z) dz / V_d(z) (the full-open-only CARP's offset, as :func:`chute_env.drift.carp_offset`)."""
-    from chute_env.drift import carp_offset
-
     rig = spec.rigging()
     if rig.descent == "g12":
         return carp_offset(spec.descent_system(rig), weather.wind,
                            z_ground_msl=weather.z_ground_msl, altitude_agl_m=spec.altitude_agl_m,
                            temperature_offset_k=weather.temperature_offset_k, atmosphere=weather.atmosphere, dz=dz)
-    z = weather.z_ground_msl + np.arange(0.0, spec.altitude_agl_m, dz) + 0.5 * dz
-    model = ATMOSPHERE_MODELS[weather.atmosphere]
-    m = rig.m_load_kg + rig.m_lines_kg + rig.m_canopy_kg
-    vd = np.array([math.sqrt(2.0 * m * 9.80665 / (air_density(zz, weather.temperature_offset_k, model)
-                                                  * (rig.cds_full_m2 + rig.cds_load_m2))) for zz in z])
-    return (weather.wind(z)[:, :2] * (dz / vd)[:, None]).sum(axis=0)
+    weight = (rig.m_load_kg + rig.m_lines_kg + rig.m_canopy_kg) * 9.80665
+    return drift(weather.wind, lambda rho: math.sqrt(2.0 * weight / (rho * (rig.cds_full_m2 + rig.cds_load_m2))),
+                 z_ground_msl=weather.z_ground_msl, altitude_agl_m=spec.altitude_agl_m,
+                 temperature_offset_k=weather.temperature_offset_k,
+                 atmosphere_model=ATMOSPHERE_MODELS[weather.atmosphere], dz=dz)
 
 
 def solve_carp(spec: AirdropSpec, forecast: Weather, target_xy, *, tolerance_m: float = TOLERANCE_M,
