@@ -35,6 +35,7 @@ MAX_CLUSTER_CANOPIES = 8
 CLUSTER_COLUMNS = tuple(f"canopy{k}_{c}" for k in range(1, MAX_CLUSTER_CANOPIES + 1)
                         for c in ("x", "y", "z", "tension_n"))
 OPTIONAL_COLUMNS = ("wx", "wy", "wz", "phase", "force_n", "canopy_diameter_m") + CLUSTER_COLUMNS
+PHASES = ("separation", "deployment", "inflation", "descent")  # the names of the phase column's codes 0-3
 HELD_COLUMNS = ("action", "phase")  # integer codes: held from their last change, never interpolated
 WIND_COLUMNS = ("z", "wx", "wy")
 WIND_OPTIONAL_COLUMNS = ("pressure_pa", "temperature_k", "rh")  # a sounding's thermodynamics, where it has them

@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from chute_env.droplog import PHASES
 from chute_env.fileio import temp_beside
 from chute_env.frames import euler_to_quat, r_ub_batch
 from chute_env.mass_properties import compute_mass_properties
@@ -42,7 +43,6 @@ from chute_env.params import SystemParams
 
 PLOTS = ("altitude_agl", "descent_rate", "distance_to_target", "l1", "l2", "l3", "l4", "action", "alpha_sp_deg",
          "roll_deg", "pitch_deg", "yaw_deg", "wind_x", "wind_y", "opening_force_kn", "phase")
-PHASE_NAMES = ("separation", "deployment", "inflation", "descent")  # the drop log's phase codes
 PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
 
 
@@ -250,9 +250,9 @@ def _log_events(rec, prefix: str, t: np.ndarray, cols: dict, miss_m: float | Non
     if airdrop:
         ph = np.asarray(cols["phase"], dtype=float)
         for i in np.flatnonzero(np.isfinite(ph[1:]) & (np.diff(ph) != 0)) + 1:
-            if 0 <= int(ph[i]) < len(PHASE_NAMES):
+            if 0 <= int(ph[i]) < len(PHASES):
                 times.append(t[i])
-                texts.append(f"phase: {PHASE_NAMES[int(ph[i])]}")
+                texts.append(f"phase: {PHASES[int(ph[i])]}")
         for e in events or []:
             if not (isinstance(e, dict) and isinstance(e.get("t_s"), (int, float)) and isinstance(e.get("event"), str)):
                 continue  # a hand-edited meta: show what is well formed

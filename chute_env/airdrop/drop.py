@@ -18,10 +18,10 @@ from chute_env.airdrop import pointmass as pm
 from chute_env.airdrop.catalogue import KT, Rigging, load_catalogue, rigging
 from chute_env.airdrop.opening import Air, AirdropError, Opening, Reefing, Release, open_canopy
 from chute_env.atmosphere import ATMOSPHERE_MODELS, H_MAX
+from chute_env.droplog import PHASES
 from chute_env.params import ConfigError, SystemParams
 from chute_env.wind import WindProfile
 
-PHASES = ("separation", "deployment", "inflation", "descent")  # the drop log's phase codes 0-3
 DESCENT_DT_S = 0.02  # point-mass descent step
 
 
