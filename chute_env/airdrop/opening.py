@@ -17,7 +17,7 @@ import numpy as np
 from chute_env.airdrop import pointmass as pm
 from chute_env.airdrop.catalogue import FT, Rigging, load_catalogue
 from chute_env.atmosphere import air_density
-from chute_env.wind import WindProfile
+from chute_env.wind import WindProfile, mean_wind_at
 
 DT_S = 0.002  # step of the ballistic and payout phases
 INFLATION_STEPS = 400  # RK4 steps per inflation stage (the report's Simpson rule over n increments of T)
@@ -61,8 +61,9 @@ class Air:
         return air_density(z_msl, self.temperature_offset_k, self.model)
 
     def wind(self, z_msl: float) -> np.ndarray:
-        i = (z_msl - self.z0) / self.dz
-        return np.array([np.interp(i, np.arange(len(self.table)), self.table[:, k]) for k in (0, 1)] + [0.0])
+        """The mean wind (m/s ENU) at z_msl, read from the table as the compiled phases read it."""
+        wx, wy = mean_wind_at(z_msl, self.z0, self.dz, self.table)
+        return np.array([wx, wy, 0.0])
 
 
 @dataclass
