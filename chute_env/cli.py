@@ -499,15 +499,12 @@ def _cmd_airdrop(args) -> int:
     res = fly_airdrop(spec, weather, target_xy=target, rng=np.random.default_rng(args.seed), record=bool(args.out))
     out = dict(res.summary, release_point_m=list(spec.release_xy_m), target_m=list(target), out=args.out)
     if args.out:
-        from chute_env.airdrop.log import write_airdrop_log
+        from chute_env.airdrop.log import airdrop_log_texts
         from chute_env.droplog import write_drop_log_files
 
+        texts = airdrop_log_texts(res, weather, target_xy=target)
         with replace_folder(Path(args.out), **DROP_LOG_FOLDER) as tmp:
-            write_airdrop_log(tmp / "log", res, weather, target_xy=target)
-            write_drop_log_files(tmp, {p.name: p.read_text() for p in (tmp / "log").iterdir()})
-            for f in (tmp / "log").iterdir():
-                f.unlink()
-            (tmp / "log").rmdir()
+            write_drop_log_files(tmp, texts)
             if args.rrd:
                 from chute_env.droplog import read_drop_log
                 from chute_env.rerun_log import RrdFile, log_drop_log

@@ -14,9 +14,10 @@ import numpy as np
 
 from chute_env import __version__
 from chute_env.airdrop import pointmass as pm
-from chute_env.airdrop.drop import PHASES, AirdropResult, Weather
+from chute_env.airdrop.drop import AirdropResult, Weather
 from chute_env.airdrop.opening import Opening
-from chute_env.droplog import resample_at, write_drop_log
+from chute_env.droplog import DROP_LOG_FOLDER, PHASES, drop_log_texts, resample_at, write_drop_log_files
+from chute_env.fileio import replace_folder
 
 OPENING_RATE_HZ = 100.0
 
@@ -99,9 +100,9 @@ def airdrop_log_columns(res: AirdropResult, weather: Weather, *, rate_hz: float 
     return out
 
 
-def write_airdrop_log(folder: Path, res: AirdropResult, weather: Weather, *, rate_hz: float = 10.0,
-                      target_xy=(0.0, 0.0)) -> Path:
-    """Write the drop as a drop-log folder (built beside it and swapped in whole)."""
+def airdrop_log_texts(res: AirdropResult, weather: Weather, *, rate_hz: float = 10.0,
+                      target_xy=(0.0, 0.0)) -> dict[str, str]:
+    """The drop log's three files as checked texts (:func:`chute_env.droplog.drop_log_texts`)."""
     z = np.arange(weather.z_ground_msl, weather.z_ground_msl + res.spec.altitude_agl_m + 100.0, 50.0)
     w = weather.wind(z)
     events = [{"t_s": t, "phase": ph.name, "event": name, "value": None if math.isnan(v) else v}
@@ -123,8 +124,17 @@ def write_airdrop_log(folder: Path, res: AirdropResult, weather: Weather, *, rat
         "events": events,
         "summary": res.summary,
     }
-    return write_drop_log(folder, airdrop_log_columns(res, weather, rate_hz=rate_hz, target_xy=target_xy),
+    return drop_log_texts(airdrop_log_columns(res, weather, rate_hz=rate_hz, target_xy=target_xy),
                           {"z": z, "wx": w[:, 0], "wy": w[:, 1]}, meta)
 
 
-__all__ = ["airdrop_log_columns", "canopy_diameter", "write_airdrop_log"]
+def write_airdrop_log(folder: Path, res: AirdropResult, weather: Weather, *, rate_hz: float = 10.0,
+                      target_xy=(0.0, 0.0)) -> Path:
+    """Write the drop as a drop-log folder (built beside it and swapped in whole)."""
+    texts = airdrop_log_texts(res, weather, rate_hz=rate_hz, target_xy=target_xy)
+    with replace_folder(Path(folder), **DROP_LOG_FOLDER) as tmp:
+        write_drop_log_files(tmp, texts)
+    return Path(folder)
+
+
+__all__ = ["airdrop_log_columns", "airdrop_log_texts", "canopy_diameter", "write_airdrop_log"]
