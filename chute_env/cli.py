@@ -95,6 +95,7 @@ def _simulate_cluster(args) -> int:
     import numpy as np
 
     from chute_env import __version__
+    from chute_env.atmosphere import ATMOSPHERE_MODELS, air_density
     from chute_env.cluster import cluster_spec, drop_log_columns, fly_scenario
     from chute_env.droplog import DROP_LOG_FOLDER, drop_log_texts, write_drop_log_files
     from chute_env.fileio import check_output_folder, replace_folder
@@ -103,8 +104,10 @@ def _simulate_cluster(args) -> int:
     if args.controller != "none":
         raise ValueError(f"--controller {args.controller!r} with --system {args.system!r}: a cluster has no steerable "
                          "risers; use --controller none")
-    spec = cluster_spec(args.system)
     scenario = load_scenario(args.scenario)
+    rel_msl = scenario.drop_zone.elevation_m + scenario.release.altitude_agl_m
+    rho = air_density(rel_msl, scenario.atmosphere.temperature_offset_k, ATMOSPHERE_MODELS[scenario.atmosphere.model])
+    spec = cluster_spec(args.system, system=scenario.system, rho=rho)
     out = Path(args.out)
     check_output_folder(out, **DROP_LOG_FOLDER)
     drop, summary, wind = fly_scenario(spec, scenario, name=args.system)
@@ -557,11 +560,13 @@ def _cmd_carp(args) -> int:
 
 
 def _cluster_modes(args) -> int:
+    from chute_env.atmosphere import air_density
     from chute_env.cluster import cluster_modes, cluster_spec
 
     if args.effect or args.payload_mass is not None or args.plot:
         raise ValueError(f"--system {args.system}: --effect, --payload-mass and --plot are for single canopies")
-    y, ms = cluster_modes(cluster_spec(args.system), args.altitude_m)
+    spec = cluster_spec(args.system, rho=air_density(args.altitude_m, 0.0, 0))
+    y, ms = cluster_modes(spec, args.altitude_m)
     rep = {"system": args.system, "altitude_m": args.altitude_m,
            "trim": {"speed_mps": float(-y[5]), "alpha_deg": None, "glide": False}, "modes": [m.as_dict() for m in ms],
            "lester": None}
@@ -577,13 +582,13 @@ def _cluster_modes(args) -> int:
 
 
 def _cmd_modes(args) -> int:
-    from chute_env.cluster import shipped_clusters
+    from chute_env.cluster import cluster_names
     from chute_env.effects import parse_effect
     from chute_env.fileio import atomic_write
     from chute_env.modes import modes_report, plot_modes_vs_altitude
     from chute_env.params import SystemParams, load_system
 
-    if args.system in shipped_clusters():
+    if args.system in cluster_names():
         return _cluster_modes(args)
     if args.system in (None, "g12"):
         system, name = SystemParams.default(), "g12"
@@ -591,7 +596,7 @@ def _cmd_modes(args) -> int:
         system, name = load_system(Path(args.system)), args.system
     else:
         raise ValueError(f"--system {args.system!r}: allowed 'g12' (the G-12/A-22 of the paper), a cluster "
-                         f"({', '.join(sorted(shipped_clusters()))}) or a system YAML path")
+                         f"({', '.join(cluster_names())}) or a system YAML path")
     if args.payload_mass is not None:
         system = system.with_payload(mass_kg=args.payload_mass)
     effects = tuple(parse_effect(e) for e in args.effect)
@@ -695,7 +700,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=SEED, default=0)
     s.add_argument("--out", required=True, help="drop-log folder to write (replaced whole)")
     s.add_argument("--rrd", help="also write a Rerun recording of the drop to this file")
-    s.add_argument("--system", help="a cluster instead of the steerable G-12: orion2, g12x2, g12x3 (docs/clusters.md)")
+    s.add_argument("--system", help="a cluster instead of the steerable G-12: orion2, g12x2, g12x3, or g12x1 "
+                   "(the scenario's G-12/A-22 as one canopy; docs/clusters.md)")
     s.set_defaults(func=_cmd_simulate)
 
     r = add("replay", help="open an .rrd, or convert drop-log folders (overlaid) to .rrd and open it")
@@ -803,7 +809,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.set_defaults(func=_cmd_carp)
 
     mo = add("modes", help="trim, linearize the compiled model and list its modes (pendulum, heave, yaw, ...)")
-    mo.add_argument("--system", help="'g12' (default), a cluster (orion2, g12x2, g12x3) or a system YAML path")
+    mo.add_argument("--system", help="'g12' (default), a cluster (orion2, g12x2, g12x3, g12x1) or a system YAML path")
     mo.add_argument("--payload-mass", type=float, help="payload mass (kg)")
     mo.add_argument("--altitude-m", type=float_in(-500.0, 15000.0), default=1000.0, help="altitude (m MSL)")
     mo.add_argument("--effect", action="append", default=[], help="NAME:param=value,... applied to the model "

@@ -7,8 +7,9 @@ apparent air, Table 5), whose air part carries momentum relative to the air. The
 from the canopy to the payload (Orion's b_3). Its aerodynamics act on the air-relative velocity at the canopy, at
 the angle of attack alpha between the axis and that velocity:
 - ``orion``: C_A(alpha) and C_N(alpha) of Eqs. 5-6 with trim angle alpha_0, plus C_N_alphadot alpha_dot (Table 1),
-  alpha_dot taken as the rate at which the axis turns away from the air velocity (the path's own turn neglected);
-  the normal force lies in the plane of the axis and the air velocity;
+  alpha_dot the whole rate of the angle (the axis turning away from the air velocity and the air velocity turning
+  away from the axis; the second depends on the canopy's acceleration, which the damping force itself changes, and
+  is solved for in closed form); the normal force lies in the plane of the axis and the air velocity;
 - ``drag``: the G-12's drag along the air velocity, C_D0 q S (its normal part C_D sin alpha restores).
 Breathing (Orion Sec. V, Eqs. 52-53) is a prescribed oscillation eta = sin(2 pi t / T) of each canopy's axial force,
 C_A = C_A0 + C_A_eta eta. Proximity (the interference that pushes canopies apart, Sec. III) is a documented,
@@ -31,9 +32,12 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
+from chute_env.apparent_mass import apparent_mass_terms
 from chute_env.atmosphere import air_density
 from chute_env.drift import drift as drift_integral
-from chute_env.params import ConfigError, _Frozen, read_yaml, validate_model
+from chute_env.mass_properties import compute_mass_properties
+from chute_env.params import ConfigError, SystemParams, _Frozen, read_yaml, validate_model
+from chute_env.simulator import SimulationError
 from chute_env.wind import WindProfile, mean_wind_and_slope_at
 
 CLUSTER_FILE = Path(__file__).resolve().parent / "data" / "clusters.yaml"
@@ -42,6 +46,8 @@ MAX_CANOPIES = 8
 STATIC_STRETCH = 0.01  # riser stretch under the canopy's share of the payload's weight
 RISER_DAMPING_RATIO = 0.3
 CONTACT = 10.0  # contact force over q S at full overlap
+MAX_SPEED = 300.0  # m/s: a body faster than this has diverged (as in the 6-DoF simulator)
+SINGLE = "g12x1"  # the 6-DoF system as one canopy, computed from its parameters (single_canopy)
 # canopy parameter vector layout (one row per canopy in the compiled code)
 CP_FIELDS = ("s_ref", "m_dry", "m_tot", "l0", "k", "c", "model", "c0", "ca_alpha", "alpha0", "cn_alpha",
              "cn_alphadot", "breath_amp", "breath_freq", "ca_eta", "c_prox", "d_prox", "alpha_from_system",
@@ -106,12 +112,43 @@ def shipped_clusters() -> dict[str, ClusterSpec]:
     return {name: validate_model(ClusterSpec, body, source=f"{CLUSTER_FILE}: {name}") for name, body in raw.items()}
 
 
-def cluster_spec(name: str) -> ClusterSpec:
-    """A shipped cluster by name (orion2, g12x2, g12x3)."""
+def cluster_names() -> list[str]:
+    """The names ``--system`` takes for a cluster: the shipped ones and ``g12x1`` (:func:`single_canopy`)."""
+    return sorted([*shipped_clusters(), SINGLE])
+
+
+def cluster_spec(name: str, *, system: SystemParams | None = None, rho: float = 1.225) -> ClusterSpec:
+    """A shipped cluster by name (orion2, g12x2, g12x3), or ``g12x1``: the 6-DoF ``system`` (default the paper's
+    G-12/A-22) as one canopy, its air mass at density ``rho`` (kg/m^3)."""
+    if name == SINGLE:
+        return single_canopy(system or SystemParams(), rho=rho)
     systems = shipped_clusters()
     if name not in systems:
-        raise ConfigError(f"cluster system {name!r}: allowed {sorted(systems)}")
+        raise ConfigError(f"cluster system {name!r}: allowed {cluster_names()}")
     return systems[name]
+
+
+def single_canopy(system: SystemParams, *, rho: float) -> ClusterSpec:
+    """The 6-DoF G-12/A-22 model as a one-canopy cluster, the N = 1 check of the particle model against it.
+
+    Two particles carry the system's mass and first moment K (Eq. 10), so its mass centre: one at the canopy's
+    centre of pressure z_cp, one at the payload's centroid; the canopy's air mass is alpha11 of Eq. 15 at ``rho``
+    (the lateral apparent mass, which sets how the system follows a change of wind; the axial alpha33 only changes
+    the heave transient); drag C_D(0) = k_CD0 C-bar_D,alpha=0 on S0 (Eq. 25) along the air velocity; no payload
+    drag (the 6-DoF model has none). Not carried: the rigid body's rotational inertia, its C_m(alpha) moment and
+    the apparent moments, so the pendulum differs (docs/clusters.md)."""
+    mp = compute_mass_properties(system)
+    z_c, z_l = mp.z_cp_m, next(c.z_m for c in mp.components if c.name == "payload")
+    length = z_l - z_c
+    m_l = (mp.first_moment_kg_m - mp.mass_kg * z_c) / length
+    m_c = mp.mass_kg - m_l
+    fluid = apparent_mass_terms(system.geometry, system.apparent, rho=rho)["alpha11"]
+    cd0 = system.aero.k_cd0 * system.aero.cd0_bar
+    return ClusterSpec(description="the 6-DoF G-12/A-22 as one canopy (N = 1)", canopies=1,
+                       canopy=CanopySpec(reference_area_m2=mp.reference_area_m2, dry_mass_kg=m_c,
+                                         total_mass_kg=m_c + fluid, riser_length_m=length / (1.0 + STATIC_STRETCH),
+                                         aero=Aero(model="drag", cd0=cd0)),
+                       payload_mass_kg=m_l, payload_cds_m2=0.0)
 
 
 def check_reach(spec: ClusterSpec, flyout_rad: float) -> None:
@@ -145,6 +182,14 @@ def min_flyout(spec: ClusterSpec) -> float:
         raise ConfigError(f"the risers of {spec.canopies} canopies ({spec.canopy.riser_length_m:.1f} m) cannot "
                           f"reach: canopies of {inflated_diameter(spec):.1f} m overlap at every flyout")
     return math.asin(x)
+
+
+def default_flyout(spec: ClusterSpec) -> float:
+    """The flyout (rad) a cluster starts at: the trim angle alpha_0 of an Orion canopy; else 0 for one canopy (in
+    trim, like the 6-DoF model's release) and the smallest flyout at which the risers reach plus 0.05 rad for more."""
+    if spec.canopy.aero.model == "orion":
+        return spec.canopy.aero.alpha0_rad
+    return 0.0 if spec.canopies == 1 else min_flyout(spec) + 0.05
 
 
 def canopy_rows(spec: ClusterSpec, *, proximity: bool = True, breathing_amplitude: float = 0.0,
@@ -207,29 +252,31 @@ def cluster_rates(y, t, cp, m_load, cds_load, dT, model, z0, dzw, wtab, out, ten
         fl1 -= ten * e1
         fl2 -= ten * e2
         q = 0.5 * rho * s * s * cp[k, _S_REF]
+        b0, b1, b2, alpha = 0.0, 0.0, 0.0, 0.0
+        damped = False
         if s > 1e-9:
             ca = e0 * ux / s + e1 * uy / s + e2 * uz / s
             alpha = math.acos(min(1.0, max(-1.0, ca)))
             la0, la1, la2 = ux - (ux * e0 + uy * e1 + uz * e2) * e0, uy - (ux * e0 + uy * e1 + uz * e2) * e1, \
                 uz - (ux * e0 + uy * e1 + uz * e2) * e2
             lat = math.sqrt(la0 * la0 + la1 * la1 + la2 * la2)
-            b0, b1, b2 = (la0 / lat, la1 / lat, la2 / lat) if lat > 1e-12 else (0.0, 0.0, 0.0)
+            if lat > 1e-12:
+                b0, b1, b2 = la0 / lat, la1 / lat, la2 / lat
             eta = cp[k, _BREATH_AMP] * math.sin(2.0 * math.pi * cp[k, _BREATH_FREQ] * t)
             if cp[k, _MODEL] == 0.0:  # drag along the air velocity
                 cd = cp[k, _C0] * (1.0 + cp[k, _CA_ETA] * eta)
                 f0 -= cd * q * ux / s
                 f1 -= cd * q * uy / s
                 f2 -= cd * q * uz / s
-            else:  # Orion Eqs. 5-6 and Table 1's damping
+            else:  # Orion Eqs. 5-6; Table 1's damping once every other force is known (below)
                 a0 = cp[k, _ALPHA0]
                 c_a = (cp[k, _C0] + 0.5 * cp[k, _CA_ALPHA] * a0 * (alpha * alpha / (a0 * a0) - 1.0)
                        + cp[k, _CA_ETA] * eta)
-                # the axis turns at de/dt = (rv - e ldot) / ell; alpha grows as it turns away from the air velocity
-                adot = -((rv0 - e0 * ldot) * b0 + (rv1 - e1 * ldot) * b1 + (rv2 - e2 * ldot) * b2) / ell
-                c_n = cp[k, _CN_ALPHA] / (2.0 * a0 * a0) * (alpha ** 3 - a0 * a0 * alpha) + cp[k, _CN_ALPHADOT] * adot
+                c_n = cp[k, _CN_ALPHA] / (2.0 * a0 * a0) * (alpha ** 3 - a0 * a0 * alpha)
                 f0 += q * (-c_n * b0 - c_a * e0)
                 f1 += q * (-c_n * b1 - c_a * e1)
                 f2 += q * (-c_n * b2 - c_a * e2)
+                damped = cp[k, _CN_ALPHADOT] != 0.0
         for j in range(n):
             if j == k:
                 continue
@@ -252,6 +299,22 @@ def cluster_rates(y, t, cp, m_load, cds_load, dT, model, z0, dzw, wtab, out, ten
                 f2 += push * d2
         # the air part of m_C carries its momentum relative to the air: m_tot a = F + m_air dw/dt (along the path)
         m_air = cp[k, _M_TOT] - cp[k, _M_DRY]
+        if damped:  # C_N_alphadot alpha_dot, Table 1: the force it makes changes alpha_dot, solved exactly
+            # the axis turns at de/dt = (rv - e ldot) / ell; alpha grows as it turns away from the air velocity ...
+            adot = -((rv0 - e0 * ldot) * b0 + (rv1 - e1 * ldot) * b1 + (rv2 - e2 * ldot) * b2) / ell
+            gain = 0.0
+            if cp[k, _ALPHA_FROM_SYSTEM] == 0.0:  # ... and as the air velocity turns away from the axis,
+                # du/dt . n / s with n = cos(alpha) b - sin(alpha) e normal to u; du/dt = (F + m_air dw/dt -
+                # m_tot dw/dt) / m_tot is linear in the damping force -q C_N_alphadot adot b
+                cal, sal = math.cos(alpha), math.sin(alpha)
+                n0, n1, n2 = cal * b0 - sal * e0, cal * b1 - sal * e1, cal * b2 - sal * e2
+                adot += ((f0 - cp[k, _M_DRY] * skx * v2) * n0 + (f1 - cp[k, _M_DRY] * sky * v2) * n1
+                         + f2 * n2) / (cp[k, _M_TOT] * s)
+                gain = q * cp[k, _CN_ALPHADOT] * cal / (cp[k, _M_TOT] * s)
+            adot /= 1.0 + gain
+            f0 -= q * cp[k, _CN_ALPHADOT] * adot * b0
+            f1 -= q * cp[k, _CN_ALPHADOT] * adot * b1
+            f2 -= q * cp[k, _CN_ALPHADOT] * adot * b2
         out[b:b + 3] = y[b + 3:b + 6]
         out[b + 3] = (f0 + m_air * skx * v2) / cp[k, _M_TOT]
         out[b + 4] = (f1 + m_air * sky * v2) / cp[k, _M_TOT]
@@ -357,7 +420,7 @@ def simulate_cluster(spec: ClusterSpec, *, altitude_msl: float = 1500.0, z_groun
     own (Orion's assumption alpha' = theta' of Eq. 30, which leaves out the damping of the canopy's own motion)."""
     wind = wind or WindProfile.uniform(0.0, 0.0)
     if flyout_rad is None:
-        flyout_rad = spec.canopy.aero.alpha0_rad if spec.canopy.aero.model == "orion" else min_flyout(spec) + 0.05
+        flyout_rad = default_flyout(spec)
     if spec.canopies >= 2:
         check_reach(spec, flyout_rad)
     for name, v, lo, hi in (("altitude_msl", altitude_msl, -500.0, 15000.0), ("t_end", t_end, 0.0, 1e5),
@@ -379,6 +442,13 @@ def simulate_cluster(spec: ClusterSpec, *, altitude_msl: float = 1500.0, z_groun
     t, ys, ten = fly_cluster(y0, 0.0, t_end, dt, record_every, z_ground_msl, cp, spec.payload_mass_kg,
                              spec.payload_cds_m2, temperature_offset_k, atmosphere, zw0, dzw, table)
     n = spec.canopies
+    speed = np.abs(ys[:, 3::6]).max(axis=1) if len(t) else np.zeros(0)
+    bad = np.flatnonzero(~np.isfinite(ys).all(axis=1) | ~(speed < MAX_SPEED))
+    if bad.size:
+        i = int(bad[0])
+        why = " (alpha_from_system: Orion's alpha' = theta' holds for small motions only)" if alpha_from_system else ""
+        raise SimulationError(f"the cluster of {n} canopies diverged by t = {t[i]:.2f} s: a body faster than "
+                              f"{MAX_SPEED:g} m/s or non-finite{why}")
     can = ys[:, 6:].reshape(len(t), n, 6)
     return ClusterDrop(spec, t, ys[:, 0:3], ys[:, 3:6], can[:, :, 0:3], can[:, :, 3:6], ten)
 
@@ -421,8 +491,9 @@ def drift(spec: ClusterSpec, wind: WindProfile, *, z_ground_msl: float, altitude
 
 def fly_scenario(spec: ClusterSpec, scenario, *, name: str) -> tuple[ClusterDrop, dict, WindProfile]:
     """A cluster dropped in a scenario's mean wind (its turbulence, thermals and forecast error are not modelled
-    here): released above the target plus the offset, at the cluster's own full-open CARP when the scenario says
-    so. Returns the drop, its summary (the keys of ``chute simulate``) and the wind."""
+    here): released with its canopies at the release altitude (as the 6-DoF model's origin O, in the skirt plane) and
+    the payload on the risers below, above the target plus the offset, at the cluster's own full-open CARP when the
+    scenario says so. Returns the drop, its summary (the keys of ``chute simulate``) and the wind."""
     from chute_env.atmosphere import ATMOSPHERE_MODELS
 
     dz, rel = scenario.drop_zone, scenario.release
@@ -430,10 +501,15 @@ def fly_scenario(spec: ClusterSpec, scenario, *, name: str) -> tuple[ClusterDrop
     target = np.asarray(dz.target_m, dtype=float)
     model = ATMOSPHERE_MODELS[scenario.atmosphere.model]
     start = target + np.asarray(rel.offset_m, dtype=float)
+    below = spec.canopy.riser_length_m * (1.0 + STATIC_STRETCH) * math.cos(default_flyout(spec))
+    payload_agl = rel.altitude_agl_m - below
+    if payload_agl <= 0.0:
+        raise ConfigError(f"release.altitude_agl_m {rel.altitude_agl_m:g}: the canopies of {spec.description or name} "
+                          f"hang {below:.0f} m above the payload, which would start below the ground")
     if rel.at_carp:
-        start = start - drift(spec, wind, z_ground_msl=dz.elevation_m, altitude_agl_m=rel.altitude_agl_m,
+        start = start - drift(spec, wind, z_ground_msl=dz.elevation_m, altitude_agl_m=payload_agl,
                               temperature_offset_k=scenario.atmosphere.temperature_offset_k, atmosphere=model)
-    drop = simulate_cluster(spec, altitude_msl=dz.elevation_m + rel.altitude_agl_m, z_ground_msl=dz.elevation_m,
+    drop = simulate_cluster(spec, altitude_msl=dz.elevation_m + payload_agl, z_ground_msl=dz.elevation_m,
                             wind=wind, t_end=scenario.episode.time_limit_s,
                             temperature_offset_k=scenario.atmosphere.temperature_offset_k, atmosphere=model,
                             release_xy=(float(start[0]), float(start[1])), azimuth_rad=math.radians(rel.heading_deg))
@@ -526,11 +602,13 @@ def _name_cluster_mode(vec: np.ndarray, y: np.ndarray, n: int, lam: complex) -> 
         net += np.array([rel[0], rel[1], 0.0]) / n
     score = {k: abs(v) for k, v in score.items()}
     score["pendulum"] = float(np.linalg.norm(net))
+    if n == 1:  # one canopy has no ring: every sideways motion of it is the pendulum
+        score["pendulum"] = max(score.pop("scissors"), score.pop("maypole"), score["pendulum"])
     heave = abs(pl[2])
     top = max(score, key=score.get)
     if abs(lam) < 1e-6:
-        big = score["maypole"] > 1e-3 * np.abs(vec).max()
-        if score["maypole"] >= max(score["scissors"], score["pendulum"]) and big:
+        big = score.get("maypole", 0.0) > 1e-3 * np.abs(vec).max()
+        if n > 1 and score["maypole"] >= max(score["scissors"], score["pendulum"]) and big:
             return "maypole (rotation about the vertical, neutral)"
         return "translation (neutral)"
     if heave > 2.0 * score[top]:

@@ -1,5 +1,6 @@
 """Clusters (chute_env.cluster): the shipped systems, steady descent, risers that never push, the air frame, the
-Orion scissors period (Eq. 31), proximity, breathing and the single-canopy trim glide."""
+Orion scissors period (Eq. 31), proximity, breathing, the single-canopy trim glide, and one G-12 canopy against the
+6-DoF model (N = 1)."""
 
 import math
 
@@ -16,6 +17,7 @@ from chute_env.cluster import (
     steady_descent_rate,
 )
 from chute_env.params import ConfigError
+from chute_env.simulator import SimulationError
 from chute_env.wind import WindProfile
 
 FT, LB, SLUG = 0.3048, 0.45359237, 14.5939029
@@ -141,15 +143,111 @@ def test_breathing_contracted_canopies_fall_faster():
     assert 0.05 < (v.max() - v.min()) / v.mean() < 0.25
 
 
+def _orion_dumbbell(spec, th0: float, t_end: float, h0: float):
+    """Orion Sec. II's planar dumbbell (Eqs. 1-6 with Table 1's C_N_alphadot alpha_dot), written here apart from
+    chute_env.cluster: a rigid body of two particles (the canopy with its trapped air at one end, the capsule at the
+    other, L apart), n_1 horizontal and n_3 down, alpha the angle between the canopy's velocity and b_1, the
+    alpha_dot of the damping term solved from the rates (they are linear in it). Returns (t, theta)."""
+    from scipy.integrate import solve_ivp
+
+    from chute_env.cluster import STATIC_STRETCH, G
+
+    c, a = spec.canopy, spec.canopy.aero
+    m_c, w_c, m_l, s_ref = c.total_mass_kg, c.dry_mass_kg * G, spec.payload_mass_kg, c.reference_area_m2
+    ell = c.riser_length_m * (1.0 + STATIC_STRETCH)
+    m = m_c + m_l
+    inertia = m_c * m_l / m * ell**2
+
+    def parts(s, adot):
+        th, vx, vz, w = s[2], s[3], s[4], s[5]
+        b1 = np.array([math.sin(th), math.cos(th)])
+        b3 = np.array([-math.cos(th), math.sin(th)])
+        v_c = np.array([vx, vz]) + m_l / m * ell * w * b3
+        alpha = math.atan2(v_c @ b3, v_c @ b1)
+        qs = 0.5 * air_density(h0 - s[1] - m_l / m * ell * math.cos(th), 0.0, 0) * (v_c @ v_c) * s_ref
+        cn = a.cn_alpha_per_rad / (2 * a.alpha0_rad**2) * (alpha**3 - a.alpha0_rad**2 * alpha) + a.cn_alphadot_s * adot
+        f_c = -qs * a.ca0 * b1 - qs * cn * b3 + np.array([0.0, w_c])
+        f_l = np.array([0.0, m_l * G])
+        r_c, r_l = -m_l / m * ell * b1, m_c / m * ell * b1
+        moment = (r_c[1] * f_c[0] - r_c[0] * f_c[1]) + (r_l[1] * f_l[0] - r_l[0] * f_l[1])
+        return alpha, (f_c + f_l) / m, moment / inertia
+
+    def rates(t, s):
+        def implied(adot):
+            alpha, acc, wd = parts(s, adot)
+            return (parts(s + 1e-6 * np.array([s[3], s[4], s[5], acc[0], acc[1], wd]), adot)[0] - alpha) / 1e-6
+
+        f0 = implied(0.0)
+        _, acc, wd = parts(s, f0 / (1.0 - (implied(1.0) - f0)))
+        return [s[3], s[4], s[5], acc[0], acc[1], wd]
+
+    v0 = math.sqrt((m_l * G + w_c) / (0.5 * air_density(h0, 0.0, 0) * s_ref * a.ca0))
+    t = np.arange(0.0, t_end, 0.5)
+    return t, solve_ivp(rates, (0.0, t_end), [0.0, 0.0, th0, 0.0, v0, 0.0], t_eval=t, rtol=1e-9, atol=1e-9).y[2]
+
+
+@pytest.mark.parametrize("cn_alphadot", [0.0, 1.5])
+def test_one_canopy_cluster_is_orion_sec_2_dumbbell(cn_alphadot):
+    """Orion's two mains lumped into one particle (Sec. II, Fig. 2) and released 0.3 rad off the vertical: the
+    cluster model (elastic risers, compiled RK4) swings as an independent integration of the paper's planar dumbbell
+    (Eqs. 1-6, Table 1), within 0.01 rad over 80 s, with and without the C_N_alphadot damping."""
+    o = cluster_spec("orion2")
+    c = o.canopy
+    lump = o.model_copy(update={"canopies": 1, "canopy": c.model_copy(update={
+        "reference_area_m2": 2 * c.reference_area_m2, "dry_mass_kg": 2 * c.dry_mass_kg,
+        "total_mass_kg": 2 * c.total_mass_kg, "aero": c.aero.model_copy(update={"cn_alphadot_s": cn_alphadot})})})
+    t, th_ref = _orion_dumbbell(lump, 0.3, 80.0, 3000.0)
+    d = simulate_cluster(lump, altitude_msl=3000.0, t_end=80.0, flyout_rad=0.3, dt=0.01, record_every=50)
+    ax = d.canopy_p[:, 0] - d.payload_p
+    th = np.arctan2(ax[:, 1], ax[:, 2])  # the canopy starts north of the payload
+    n = min(len(th), len(th_ref))
+    assert n >= 150 and np.abs(th[:n] - th_ref[:n]).max() < 0.01
+    assert np.ptp(th_ref[:n]) > 0.4  # it did swing
+
+
 def test_single_orion_canopy_glides_at_its_trim():
     """Table 1's canopy alone (alpha_0 0.23, C_N_alpha 0.4, C_N_alphadot 1.5): the swing from near vertical settles,
-    and the system glides with the air meeting the canopy at the trim angle."""
+    and the system glides with the air meeting the canopy at the trim angle; so does the paper's own dumbbell
+    (Sec. II) from a 0.3 rad swing."""
     spec0 = cluster_spec("orion2")
     one = spec0.model_copy(update={"canopies": 1, "payload_mass_kg": spec0.payload_mass_kg / 2})
     d = simulate_cluster(one, altitude_msl=4000.0, t_end=300.0, flyout_rad=0.05)
     v = d.payload_v[d.t > 150]
     glide = np.arctan2(np.hypot(v[:, 0], v[:, 1]), -v[:, 2])
     assert glide.mean() == pytest.approx(0.23, abs=0.01) and np.ptp(glide) < 0.01
+    # the paper's own dumbbell, released 0.3 rad off the vertical, ends the same way: no limit cycle, its body
+    # vertical and gliding
+    t, th = _orion_dumbbell(one, 0.3, 200.0, 4000.0)
+    assert np.abs(th[t > 150]).max() < 0.01
+
+
+@pytest.mark.parametrize("wind", ["calm", "uniform", "shear"])
+def test_one_canopy_cluster_reproduces_the_6dof_drop(wind):
+    """N = 1: the 6-DoF G-12/A-22 as one canopy (g12x1, same mass, mass centre, drag and lateral air mass) flies an
+    uncontrolled drop from 1,500 m like the 6-DoF model: the flight time within 0.1 % (the 6-DoF drop ends when the
+    container's bottom, 0.6 m below its centroid, touches) and the touchdown within 0.25 % of the drift, in calm
+    air, a uniform wind and a sheared, veering profile."""
+    from chute_env.mass_properties import compute_mass_properties
+    from chute_env.params import SystemParams
+    from chute_env.simulator import DropSetup, Simulator
+
+    winds = {"calm": WindProfile.uniform(0.0, 0.0), "uniform": WindProfile.uniform(6.0, 2.0),
+             "shear": WindProfile.power_law(z_ground_msl=0.0, speed_ref_mps=8.0, ref_height_agl_m=10.0,
+                                            shear_exponent=0.14, direction_ground_deg=270.0, veer_deg=20.0)}
+    w, h, system = winds[wind], 1500.0, SystemParams()
+    sim = Simulator(record=False)
+    sim.reset([DropSetup(system=system, wind=w, release_u=np.array([0.0, 0.0, h]))])
+    while sim.status[0] == 0:
+        sim.step(np.zeros(1, dtype=int))
+    ref = sim.summary(0)
+    spec = cluster_spec("g12x1", system=system, rho=air_density(h, 0.0, 0))
+    assert spec.canopies == 1
+    z_payload = next(c.z_m for c in compute_mass_properties(system).components if c.name == "payload")
+    d = simulate_cluster(spec, altitude_msl=h - z_payload, wind=w, dt=0.02)
+    assert d.t[-1] == pytest.approx(ref["flight_time_s"], rel=1e-3)
+    drift = max(np.hypot(*ref["touchdown_point_m"]), 1.0)
+    assert np.hypot(*(d.payload_p[-1, :2] - ref["touchdown_point_m"])) < 2.5e-3 * drift
+    assert d.payload_v[-1, 2] == pytest.approx(ref["touchdown_velocity_mps"][2], rel=2e-3)
 
 
 def test_bad_clusters_name_the_cause():
@@ -161,6 +259,9 @@ def test_bad_clusters_name_the_cause():
         min_flyout(short)
     with pytest.raises(ConfigError, match="cluster system 'g12x9'"):
         cluster_spec("g12x9")
+    with pytest.raises(SimulationError, match="diverged by t = .* small motions only"):
+        simulate_cluster(cluster_spec("orion2"), t_end=60.0, flyout_rad=0.6, alpha_from_system=True,
+                         velocity_u=np.array([3.0, 0.0, -12.0]))
     for n in (0, 9):
         with pytest.raises(ValueError, match="canopies"):
             ClusterSpec.model_validate({**spec.model_dump(), "canopies": n})
@@ -216,6 +317,40 @@ def test_maypole_orbit_holds_at_orion_eq_47():
     assert turns == pytest.approx(3.0, rel=0.01)
     with pytest.raises(ConfigError, match="no maypole"):
         maypole(spec, phi, 0.0001, rho=1.0)
+
+
+def test_orion2_pendulum_decays_as_its_linear_mode():
+    """The two mains swinging together out of their plane (pendulum) from 0.02 rad: the nonlinear flight, held at
+    1,000 m (re-lifted
+    every 20 s so the density stays), has the period of the lightly damped pendulum mode of the linearization within
+    2 %, and its amplitude after 300 s is the mode's decay within 15 %. No limit cycle: it dies out."""
+    from chute_env.cluster import canopy_rows, cluster_modes, fly_cluster
+
+    spec = cluster_spec("orion2")
+    y, modes = cluster_modes(spec, 1000.0)
+    mode = min((m for m in modes if m.name == "pendulum"), key=lambda m: m.damping_ratio)
+    assert 0.0 < mode.damping_ratio < 0.05
+    c, s_ = math.cos(0.02), math.sin(0.02)
+    assert abs(y[6] - y[0]) < 1e-6  # the canopies trim north and south of the payload
+    for k in range(2):  # tilt both out of their plane, about the north axis through the payload
+        r = y[6 + 6 * k:9 + 6 * k] - y[0:3]
+        y[6 + 6 * k:9 + 6 * k] = y[0:3] + np.array([c * r[0] + s_ * r[2], r[1], -s_ * r[0] + c * r[2]])
+    z0, dz, tab = WindProfile.uniform(0.0, 0.0).grid(-100.0, 3000.0, 50)
+    cp = canopy_rows(spec)
+    ts, swing = [], []
+    t0 = 0.0
+    for _ in range(15):
+        t, ys, _ = fly_cluster(y, t0, t0 + 20.0, 0.02, 5, -1e9, cp, spec.payload_mass_kg, 0.0, 0.0, 0, z0, dz, tab)
+        cen = (ys[:-1, 6:9] + ys[:-1, 12:15]) / 2 - ys[:-1, 0:3]
+        ts.append(t[:-1])
+        swing.append(np.arctan2(cen[:, 0], cen[:, 2]))
+        y, t0 = ys[-1].copy(), t[-1]
+        y[2::6] += 1000.0 - y[2]
+    t, th = np.concatenate(ts), np.concatenate(swing)
+    up = t[1:][(th[:-1] < 0) & (th[1:] >= 0)]
+    assert np.mean(np.diff(up)) == pytest.approx(mode.period_s, rel=0.02)
+    decay = math.exp(mode.eigenvalue.real * 280.0)
+    assert np.abs(th[t > 280]).max() / np.abs(th[t < 20]).max() == pytest.approx(decay, rel=0.15)
 
 
 def test_chute_modes_names_the_cluster_modes(capsys):
