@@ -182,7 +182,8 @@ def _cmd_bench(args) -> int:
               f" ms (6-DoF descent), G-11A {res['airdrop_g11a_extraction_wall_s'] * 1e3:.1f} ms (point mass); "
               f"the opening alone {res['airdrop_opening_wall_s'] * 1e3:.1f} ms")
         print(f"cluster drops from 1,500 m: g12x2 {res['cluster_g12x2_wall_s'] * 1e3:.1f} ms, g12x3 "
-              f"{res['cluster_g12x3_wall_s'] * 1e3:.1f} ms, orion2 {res['cluster_orion2_wall_s'] * 1e3:.1f} ms")
+              f"{res['cluster_g12x3_wall_s'] * 1e3:.1f} ms, orion2 {res['cluster_orion2_wall_s'] * 1e3:.1f} ms; "
+              f"g12x2 batched (64 at once) {res['cluster_g12x2_batched_drops_per_s']:.0f} drops/s")
     return 0
 
 

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 from pydantic import Field
 
 from chute_env.apparent_mass import apparent_mass_terms
@@ -325,6 +325,15 @@ def cluster_rates(y, t, cp, m_load, cds_load, dT, model, z0, dzw, wtab, out, ten
 
 
 @njit(cache=True)
+def _rk4(y, t, dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k1, k2, k3, k4, scratch):
+    """One RK4 step of :func:`cluster_rates` from y at t, given its rates k1 there: the new state."""
+    cluster_rates(y + 0.5 * dt * k1, t + 0.5 * dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k2, scratch)
+    cluster_rates(y + 0.5 * dt * k2, t + 0.5 * dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k3, scratch)
+    cluster_rates(y + dt * k3, t + dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k4, scratch)
+    return y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+@njit(cache=True)
 def fly_cluster(y0, t0, t_end, dt, every, z_stop, cp, m_load, cds_load, dT, model, z0, dzw, wtab):
     """RK4 at dt (s) from y0 until t_end or the payload is down to z_stop (m MSL); every ``every``-th step
     recorded: (times (M,), states (M, len(y)), riser tensions (M, N))."""
@@ -334,10 +343,7 @@ def fly_cluster(y0, t0, t_end, dt, every, z_stop, cp, m_load, cds_load, dT, mode
     ys = np.empty((nmax, y0.shape[0]))
     tens = np.empty((nmax, n))
     y = y0.copy()
-    k1 = np.empty_like(y)
-    k2 = np.empty_like(y)
-    k3 = np.empty_like(y)
-    k4 = np.empty_like(y)
+    k1, k2, k3, k4 = np.empty_like(y), np.empty_like(y), np.empty_like(y), np.empty_like(y)
     ten = np.empty(n)
     scratch = np.empty(n)
     t = t0
@@ -353,13 +359,36 @@ def fly_cluster(y0, t0, t_end, dt, every, z_stop, cp, m_load, cds_load, dT, mode
             m += 1
         if last:
             break
-        cluster_rates(y + 0.5 * dt * k1, t + 0.5 * dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k2, scratch)
-        cluster_rates(y + 0.5 * dt * k2, t + 0.5 * dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k3, scratch)
-        cluster_rates(y + dt * k3, t + dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k4, scratch)
-        y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        y = _rk4(y, t, dt, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k1, k2, k3, k4, scratch)
         t += dt
         step += 1
     return ts[:m], ys[:m], tens[:m]
+
+
+@njit(cache=True, parallel=True)
+def land_clusters(y0s, t_end, dt, z_stop, cp, m_load, cds_load, dT, model, z0, dzw, wtabs):
+    """The batched :func:`fly_cluster` without records: every drop b from y0s[b] in its own wind table wtabs[b]
+    (same grid) until t_end or its payload is down to z_stop, in parallel over drops. Returns (end times (B,), end
+    states (B, len(y))), the last records :func:`fly_cluster` would give."""
+    nb = y0s.shape[0]
+    n = cp.shape[0]
+    t_out = np.empty(nb)
+    y_out = np.empty_like(y0s)
+    for b in prange(nb):
+        y = y0s[b].copy()
+        k1, k2, k3, k4 = np.empty_like(y), np.empty_like(y), np.empty_like(y), np.empty_like(y)
+        ten = np.empty(n)
+        scratch = np.empty(n)
+        t = 0.0
+        while True:
+            cluster_rates(y, t, cp, m_load, cds_load, dT, model, z0, dzw, wtabs[b], k1, ten)
+            if t >= t_end - 1e-12 or y[2] <= z_stop or not np.isfinite(y[2]):
+                break
+            y = _rk4(y, t, dt, cp, m_load, cds_load, dT, model, z0, dzw, wtabs[b], k1, k2, k3, k4, scratch)
+            t += dt
+        t_out[b] = t
+        y_out[b] = y
+    return t_out, y_out
 
 
 @dataclass
@@ -406,19 +435,9 @@ def steady_descent_rate(spec: ClusterSpec, rho: float) -> float:
     return math.sqrt(2.0 * w / (rho * spec.canopies * c.reference_area_m2 * coef + rho * spec.payload_cds_m2))
 
 
-def simulate_cluster(spec: ClusterSpec, *, altitude_msl: float = 1500.0, z_ground_msl: float = 0.0,
-                     wind: WindProfile | None = None, flyout_rad: float | None = None, azimuth_rad: float = 0.0,
-                     t_end: float = 600.0, dt: float = 0.02, record_every: int = 5, proximity: bool = True,
-                     breathing_amplitude: float = 0.0, breathing_period_s: float = 7.0, ca_eta: float = 0.0,
-                     velocity_u: np.ndarray | None = None, temperature_offset_k: float = 0.0,
-                     atmosphere: int = 0, alpha_from_system: bool = False,
-                     release_xy: tuple[float, float] = (0.0, 0.0)) -> ClusterDrop:
-    """Fly a cluster from ``altitude_msl`` in the mean wind (default calm) until the ground or t_end; the
-    canopies start on a ring at ``flyout_rad`` (default: the trim angle alpha_0 of an Orion canopy, else the
-    smallest flyout at which the risers reach, plus 0.05 rad) with every body at the wind plus the steady descent
-    rate. ``alpha_from_system``: every canopy's angle of attack against the payload's air velocity instead of its
-    own (Orion's assumption alpha' = theta' of Eq. 30, which leaves out the damping of the canopy's own motion)."""
-    wind = wind or WindProfile.uniform(0.0, 0.0)
+def _start(spec, altitude_msl, z_ground_msl, wind, flyout_rad, azimuth_rad, t_end, dt, velocity_u,
+           temperature_offset_k, atmosphere, release_xy):
+    """The checked start of a cluster drop: its state y0 and the wind grid (z0, dz, table) it flies in."""
     if flyout_rad is None:
         flyout_rad = default_flyout(spec)
     if spec.canopies >= 2:
@@ -436,21 +455,66 @@ def simulate_cluster(spec: ClusterSpec, *, altitude_msl: float = 1500.0, z_groun
                        flyout_rad=flyout_rad, azimuth_rad=azimuth_rad)
     top = altitude_msl + 2.0 * spec.canopy.riser_length_m + 500.0
     n_tab = max(2, int(math.ceil((top - z_ground_msl + 100.0) / 10.0)) + 1)
-    zw0, dzw, table = wind.grid(z_ground_msl - 100.0, top, n_tab)
+    return y0, wind.grid(z_ground_msl - 100.0, top, n_tab)
+
+
+def _check_finite(t: np.ndarray, ys: np.ndarray, n: int, alpha_from_system: bool) -> None:
+    """A cluster whose states turned non-finite or faster than MAX_SPEED is an error naming when."""
+    speed = np.abs(ys[:, 3::6]).max(axis=1) if len(t) else np.zeros(0)
+    bad = np.flatnonzero(~np.isfinite(ys).all(axis=1) | ~(speed < MAX_SPEED))
+    if bad.size:
+        why = " (alpha_from_system: Orion's alpha' = theta' holds for small motions only)" if alpha_from_system else ""
+        raise SimulationError(f"the cluster of {n} canopies diverged by t = {np.atleast_1d(t)[bad[0]]:.2f} s: a body "
+                              f"faster than {MAX_SPEED:g} m/s or non-finite{why}")
+
+
+def simulate_cluster(spec: ClusterSpec, *, altitude_msl: float = 1500.0, z_ground_msl: float = 0.0,
+                     wind: WindProfile | None = None, flyout_rad: float | None = None, azimuth_rad: float = 0.0,
+                     t_end: float = 600.0, dt: float = 0.02, record_every: int = 5, proximity: bool = True,
+                     breathing_amplitude: float = 0.0, breathing_period_s: float = 7.0, ca_eta: float = 0.0,
+                     velocity_u: np.ndarray | None = None, temperature_offset_k: float = 0.0,
+                     atmosphere: int = 0, alpha_from_system: bool = False,
+                     release_xy: tuple[float, float] = (0.0, 0.0)) -> ClusterDrop:
+    """Fly a cluster from ``altitude_msl`` in the mean wind (default calm) until the ground or t_end; the
+    canopies start on a ring at ``flyout_rad`` (default: the trim angle alpha_0 of an Orion canopy, else the
+    smallest flyout at which the risers reach, plus 0.05 rad) with every body at the wind plus the steady descent
+    rate. ``alpha_from_system``: every canopy's angle of attack against the payload's air velocity instead of its
+    own (Orion's assumption alpha' = theta' of Eq. 30, which leaves out the damping of the canopy's own motion)."""
+    y0, (zw0, dzw, table) = _start(spec, altitude_msl, z_ground_msl, wind or WindProfile.uniform(0.0, 0.0),
+                                   flyout_rad, azimuth_rad, t_end, dt, velocity_u, temperature_offset_k, atmosphere,
+                                   release_xy)
     cp = canopy_rows(spec, proximity=proximity, breathing_amplitude=breathing_amplitude,
                      breathing_period_s=breathing_period_s, ca_eta=ca_eta, alpha_from_system=alpha_from_system)
     t, ys, ten = fly_cluster(y0, 0.0, t_end, dt, record_every, z_ground_msl, cp, spec.payload_mass_kg,
                              spec.payload_cds_m2, temperature_offset_k, atmosphere, zw0, dzw, table)
+    _check_finite(t, ys, spec.canopies, alpha_from_system)
     n = spec.canopies
-    speed = np.abs(ys[:, 3::6]).max(axis=1) if len(t) else np.zeros(0)
-    bad = np.flatnonzero(~np.isfinite(ys).all(axis=1) | ~(speed < MAX_SPEED))
-    if bad.size:
-        i = int(bad[0])
-        why = " (alpha_from_system: Orion's alpha' = theta' holds for small motions only)" if alpha_from_system else ""
-        raise SimulationError(f"the cluster of {n} canopies diverged by t = {t[i]:.2f} s: a body faster than "
-                              f"{MAX_SPEED:g} m/s or non-finite{why}")
     can = ys[:, 6:].reshape(len(t), n, 6)
     return ClusterDrop(spec, t, ys[:, 0:3], ys[:, 3:6], can[:, :, 0:3], can[:, :, 3:6], ten)
+
+
+def cluster_touchdowns(spec: ClusterSpec, winds, release_xy, *, altitude_msl: float = 1500.0,
+                       z_ground_msl: float = 0.0, t_end: float = 1200.0, dt: float = 0.02, proximity: bool = True,
+                       temperature_offset_k: float = 0.0, atmosphere: int = 0) -> dict:
+    """Many drops of one cluster at once (:func:`land_clusters`, parallel over drops), each in its own mean wind
+    from its own release point (m E, N), for Monte Carlo work: each drop ends as :func:`simulate_cluster`'s would,
+    with the same state. Returns ``touchdown_m`` (B, 2), ``velocity_mps`` (B, 3), ``flight_time_s`` (B,) and
+    ``landed`` (B,)."""
+    release_xy = np.asarray(release_xy, dtype=float).reshape(-1, 2)
+    winds = list(winds)
+    if len(winds) != len(release_xy) or not len(winds):
+        raise ConfigError(f"cluster_touchdowns: {len(winds)} winds for {len(release_xy)} release points (need one "
+                          "each, at least one)")
+    starts = [_start(spec, altitude_msl, z_ground_msl, w, None, 0.0, t_end, dt, None, temperature_offset_k,
+                     atmosphere, xy) for w, xy in zip(winds, release_xy, strict=True)]
+    zw0, dzw, _ = starts[0][1]
+    cp = canopy_rows(spec, proximity=proximity)
+    t, y = land_clusters(np.array([s[0] for s in starts]), t_end, dt, z_ground_msl, cp, spec.payload_mass_kg,
+                         spec.payload_cds_m2, temperature_offset_k, atmosphere, zw0, dzw,
+                         np.array([s[1][2] for s in starts]))
+    _check_finite(t, y, spec.canopies, False)
+    return {"touchdown_m": y[:, 0:2].copy(), "velocity_mps": y[:, 3:6].copy(), "flight_time_s": t,
+            "landed": y[:, 2] <= z_ground_msl}
 
 
 def drop_log_columns(drop: ClusterDrop, wind: WindProfile, *, target_xy=(0.0, 0.0), rate_hz: float = 10.0) -> dict:

@@ -65,8 +65,9 @@ def time_airdrop(repeats: int = 3) -> dict:
 
 def time_clusters(repeats: int = 3) -> dict:
     """Best wall time (s) of whole cluster drops from 1,500 m AGL in calm air (chute_env.cluster): two and three
-    G-12s and Orion's two mains."""
-    from chute_env.cluster import cluster_spec, simulate_cluster
+    G-12s and Orion's two mains; and whole g12x2 drops per second, 64 at once (cluster_touchdowns)."""
+    from chute_env.cluster import cluster_spec, cluster_touchdowns, simulate_cluster
+    from chute_env.wind import WindProfile
 
     out = {}
     for name in ("g12x2", "g12x3", "orion2"):
@@ -78,6 +79,15 @@ def time_clusters(repeats: int = 3) -> dict:
             simulate_cluster(spec, altitude_msl=1650.0, z_ground_msl=150.0, t_end=3000.0)
             best = min(best, time.perf_counter() - t0)
         out[f"cluster_{name}_wall_s"] = best
+    spec, n = cluster_spec("g12x2"), 64
+    winds, xy = [WindProfile.uniform(0.0, 0.0)] * n, np.zeros((n, 2))
+    cluster_touchdowns(spec, winds[:2], xy[:2], altitude_msl=1650.0, z_ground_msl=150.0)  # compile / warm up
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        cluster_touchdowns(spec, winds, xy, altitude_msl=1650.0, z_ground_msl=150.0)
+        best = min(best, time.perf_counter() - t0)
+    out["cluster_g12x2_batched_drops_per_s"] = n / best
     return out
 
 

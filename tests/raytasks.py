@@ -15,3 +15,13 @@ def die_once_then_fly(job):
         return fly_chunk(job)
     os.close(fd)
     os._exit(1)
+
+
+def node_and_fly(job):
+    """The Ray node this task ran on, with the chunk flown there (after a pause, so that tasks spread)."""
+    import time
+
+    import ray
+
+    time.sleep(1.0)
+    return ray.get_runtime_context().get_node_id(), fly_chunk(job)

@@ -250,6 +250,26 @@ def test_one_canopy_cluster_reproduces_the_6dof_drop(wind):
     assert d.payload_v[-1, 2] == pytest.approx(ref["touchdown_velocity_mps"][2], rel=2e-3)
 
 
+def test_batched_cluster_drops_equal_single_ones():
+    """cluster_touchdowns flies many drops at once, each in its own wind from its own point, in parallel: each ends
+    exactly (bit for bit) where and when simulate_cluster's drop of it ends."""
+    from chute_env.cluster import cluster_touchdowns
+
+    spec = cluster_spec("g12x2")
+    winds = [WindProfile.uniform(0.0, 0.0), WindProfile.uniform(5.0, -3.0),
+             WindProfile.power_law(z_ground_msl=0.0, speed_ref_mps=9.0, ref_height_agl_m=10.0, shear_exponent=0.2,
+                                   direction_ground_deg=200.0, veer_deg=30.0)]
+    xy = np.array([[0.0, 0.0], [300.0, -50.0], [-120.0, 80.0]])
+    r = cluster_touchdowns(spec, winds, xy, altitude_msl=800.0)
+    assert r["landed"].all()
+    for k in range(3):
+        d = simulate_cluster(spec, altitude_msl=800.0, wind=winds[k], release_xy=tuple(xy[k]), t_end=1200.0)
+        assert np.array_equal(d.payload_p[-1, :2], r["touchdown_m"][k]) and d.t[-1] == r["flight_time_s"][k]
+        assert np.array_equal(d.payload_v[-1], r["velocity_mps"][k])
+    with pytest.raises(ConfigError, match="2 winds for 3 release points"):
+        cluster_touchdowns(spec, winds[:2], xy)
+
+
 def test_bad_clusters_name_the_cause():
     spec = cluster_spec("g12x3")
     with pytest.raises(ConfigError, match="cannot reach"):

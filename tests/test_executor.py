@@ -71,6 +71,42 @@ def test_local_ray_gives_the_serial_rows_and_survives_a_killed_worker(serial, tm
 
 
 @pytest.mark.slow
+def test_a_two_node_ray_cluster_gives_the_serial_rows(serial, tmp_path, monkeypatch):
+    """A Ray cluster of two nodes (Ray's own test cluster: a head and a worker node on this machine, one CPU each,
+    token authentication on, as `ray start --head` / `ray start --address` make): `chute eval --ray --address
+    HOST:PORT` gives the serial rows, and chunks sent through the executor run on both nodes."""
+    pytest.importorskip("ray")
+    import ray
+    from ray.cluster_utils import Cluster
+
+    monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
+    cluster = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False})
+    try:
+        cluster.add_node(num_cpus=1)
+        (tmp_path / "suite.yaml").write_text(json.dumps(SUITE.model_dump()))
+        rc = main(["eval", "--suite", str(tmp_path / "suite.yaml"), "--ray", "--address", cluster.address,
+                   "--quiet", "--out", str(tmp_path / "cli")])
+        assert rc == 0
+        assert _rows(json.loads((tmp_path / "cli" / "results.json").read_text())) == _rows(serial)
+        assert not ray.is_initialized()  # the CLI let go of the cluster it connected to
+        ray.init(address=cluster.address, log_to_driver=False,
+                 runtime_env={"py_modules": [str(Path(__file__).parent)]})
+        assert len([n for n in ray.nodes() if n["Alive"]]) == 2
+        with make_executor("ray") as ex:
+            from tests.raytasks import node_and_fly
+
+            jobs = [("landing", SUITE.controllers[1], [30000 + k], 1, None, False, (), None) for k in range(4)]
+            out = ex.map(node_and_fly, jobs)
+        assert len({node for node, _ in out}) == 2
+        from chute_env.eval.benchmark import fly_chunk
+
+        assert [r["miss"] for _, (r, _) in out] == [fly_chunk(j)[0]["miss"] for j in jobs]
+    finally:
+        ray.shutdown()
+        cluster.shutdown()
+
+
+@pytest.mark.slow
 def test_sysid_study_campaigns_are_the_same_in_worker_processes():
     """The study's task (one campaign: synth-drops, then chute sysid) gives the same row in a worker process."""
     from chute_env.eval.sysid_study import study_task
