@@ -46,6 +46,7 @@ MAX_CANOPIES = 8
 STATIC_STRETCH = 0.01  # riser stretch under the canopy's share of the payload's weight
 RISER_DAMPING_RATIO = 0.3
 CONTACT = 10.0  # contact force over q S at full overlap
+SETTLED_FLYOUT_RAD = 1e-3  # a trim's risers move less than this over its last 20 s
 MAX_SPEED = 300.0  # m/s: a body faster than this has diverged (as in the 6-DoF simulator)
 SINGLE = "g12x1"  # the 6-DoF system as one canopy, computed from its parameters (single_canopy)
 # canopy parameter vector layout (one row per canopy in the compiled code)
@@ -640,6 +641,11 @@ def cluster_trim(spec: ClusterSpec, altitude_msl: float, *, settle_s: float = 20
     start = altitude_msl + 10.0 * settle_s
     d = simulate_cluster(spec, altitude_msl=start, t_end=settle_s, proximity=proximity,
                          alpha_from_system=alpha_from_system, record_every=1)
+    swing = float(np.ptp(d.flyout()[d.t > d.t[-1] - 20.0], axis=0).max())
+    if swing > SETTLED_FLYOUT_RAD:
+        raise ConfigError(f"no steady descent of this cluster near {altitude_msl:g} m: after {settle_s:g} s its risers "
+                          f"still swing by {swing:.3g} rad (over {SETTLED_FLYOUT_RAD:g}) in 20 s; its motion is "
+                          "undamped or unstable there, so it has no trim to linearize about")
     y = np.concatenate([d.payload_p[-1], d.payload_v[-1]] + [np.concatenate([d.canopy_p[-1, k], d.canopy_v[-1, k]])
                                                                for k in range(spec.canopies)])
     return y, canopy_rows(spec, proximity=proximity, alpha_from_system=alpha_from_system)

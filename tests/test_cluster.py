@@ -12,6 +12,7 @@ from chute_env.cluster import (
     ClusterSpec,
     Proximity,
     cluster_spec,
+    cluster_trim,
     min_flyout,
     simulate_cluster,
     steady_descent_rate,
@@ -279,6 +280,9 @@ def test_bad_clusters_name_the_cause():
         min_flyout(short)
     with pytest.raises(ConfigError, match="cluster system 'g12x9'"):
         cluster_spec("g12x9")
+    und = _with(cluster_spec("orion2"), cn_alphadot_s=0.0)
+    with pytest.raises(ConfigError, match="no steady descent .* still swing by"):
+        cluster_trim(und, 1000.0, proximity=False, alpha_from_system=True)
     with pytest.raises(SimulationError, match="diverged by t = .* small motions only"):
         simulate_cluster(cluster_spec("orion2"), t_end=60.0, flyout_rad=0.6, alpha_from_system=True,
                          velocity_u=np.array([3.0, 0.0, -12.0]))
