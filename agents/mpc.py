@@ -5,7 +5,9 @@ riser lengths) and rolls out candidate command sequences to the ground under the
 system and no turbulence: "hold action a for H seconds, then neutral", for every a and every H in
 ``horizons_s`` (H = inf holds to the ground). The sequence with the smallest predicted miss (plus
 ``actuation_cost_m`` per command change) is followed until the next replan. Compute per decision is bounded by
-``max_rollouts`` sequences per drop and by the coarser internal step ``physics_dt`` (RK4 at 0.25 s).
+``max_rollouts`` sequences per drop and by the coarser internal step ``physics_dt`` (RK4 at 0.25 s); the rollouts
+take a command only where a hold can end (every 5 s for the default holds, :func:`rollout_step`), which plans
+exactly as stepping them every decision would with a fifth of the Python steps.
 Like the heuristic it corrects the forecast in flight: the measured wind error at the present altitude, low-pass
 filtered, is added to the whole forecast profile of the rollouts.
 
@@ -22,6 +24,8 @@ observation alone is not enough to plan to the ground.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from chute_env.actuators import pressure_from_relative_length
@@ -33,6 +37,16 @@ from chute_env.observation import OBS_INDEX
 from chute_env.params import SystemParams
 from chute_env.simulator import DropSetup, Simulator, payload_state_u
 from chute_env.wind import WindProfile
+
+
+def rollout_step(decision_dt: float, holds) -> float:
+    """The rollouts' command interval (s): the longest multiple of decision_dt at which every finite hold ends, so
+    that a rollout commands exactly what one stepped at decision_dt would (the holds of 5, 10, 20 s: 5 s), with a
+    fifth of the Python steps; decision_dt itself when a hold is not a whole number of decisions."""
+    counts = [h / decision_dt for h in holds if 0.0 < h < np.inf]
+    if not counts or any(abs(c - round(c)) > 1e-9 for c in counts):
+        return decision_dt
+    return decision_dt * math.gcd(*(int(round(c)) for c in counts))
 
 
 @register
@@ -55,6 +69,7 @@ class MPCControl(Controller):
         seqs = [(0, 0.0)] + [(a, h) for h in horizons_s for a in range(1, 9)]
         self.sequences = seqs[:max(1, int(max_rollouts))]
         self.z4 = compute_mass_properties(self.system).components[3].z_m
+        self.rollout_dt = rollout_step(decision_dt, [h for _, h in self.sequences])
 
     def reset(self, seed=None, infos=None):
         super().reset(seed)
@@ -78,7 +93,7 @@ class MPCControl(Controller):
             s = DropSetup(system=systems[mass], wind=wind, release_u=np.array([0.0, 0.0, z0 + 5000.0]),
                           z_ground_msl=z0, temperature_offset_k=float(info.get("temperature_offset_k", 0.0)))
             setups += [s] * k
-        self._sim = Simulator(physics_dt=self.physics_dt, decision_dt=self.decision_dt, record=False, max_time_s=3000.0)
+        self._sim = Simulator(physics_dt=self.physics_dt, decision_dt=self.rollout_dt, record=False, max_time_s=3000.0)
         self._sim.reset(setups)
         self._wind_err = np.zeros((n, 2))
         self._targets = np.array([np.asarray(i["target_m"], dtype=float) for i in self._infos])

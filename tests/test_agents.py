@@ -45,6 +45,26 @@ def test_guidance_beats_no_control():
         assert (miss < base).sum() >= 13, entry.name
 
 
+def test_mpc_rollouts_step_at_the_holds_and_plan_the_same(monkeypatch):
+    """The MPC's rollouts command every 5 s (the holds of 5, 10, 20 s all end on it) instead of every decision: on
+    6 frozen Landing-v0 drops the miss distances are exactly those of rollouts stepped every 1 s."""
+    from chute_env.agents.mpc import MPCControl, rollout_step
+
+    assert rollout_step(1.0, [0.0, 5.0, 10.0, 20.0, float("inf")]) == 5.0
+    assert rollout_step(1.0, [5.0, 7.5]) == 1.0 and rollout_step(0.5, [1.5, 3.0]) == 1.5
+    seeds = list(range(30100, 30106))
+    fast = fly_test_set("landing", ControllerEntry(name="mpc"), seeds, 6)["miss"]
+    orig = MPCControl.__init__
+
+    def stepped_every_decision(self, *a, **kw):
+        orig(self, *a, **kw)
+        self.rollout_dt = self.decision_dt
+
+    monkeypatch.setattr(MPCControl, "__init__", stepped_every_decision)
+    slow = fly_test_set("landing", ControllerEntry(name="mpc"), seeds, 6)["miss"]
+    assert np.array_equal(fast, slow)
+
+
 def test_mpc_needs_the_forecast_info():
     env = gym.make("chute_env/LandingCalm-v0")
     obs, _ = env.reset(seed=0)
