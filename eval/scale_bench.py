@@ -3,7 +3,8 @@
 
 One level (``landing``) with the MPC, the project's most expensive controller; the same drops on every executor
 (the rows are checked equal), the wall time of each and the per-task overhead (Ray's wall time minus the
-serial time divided by the workers, over the number of tasks).
+serial time divided by the workers, over the number of tasks). The serial run uses numba's threads on every core
+(the default); it is also timed on one thread (``serial_one_thread_wall_s``), the baseline a worker process has.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ import os
 import tempfile
 import time
 from pathlib import Path
+
+import numba
 
 from chute_env.eval.benchmark import Suite, run_suite
 from chute_env.executor import make_executor
@@ -28,8 +31,17 @@ def main() -> None:
     suite = Suite(levels=["landing"], controllers=[{"name": "mpc"}], drops=args.drops, seed=10000,
                   batch_size=args.chunk)
     out = {"drops": args.drops, "chunk": args.chunk, "workers": args.workers}
-    rows = {}
+    rows: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            t0 = time.perf_counter()
+            res = run_suite(suite, Path(tmp) / "one", quiet=True, chunk=args.chunk)
+            out["serial_one_thread_wall_s"] = round(time.perf_counter() - t0, 2)
+        finally:
+            numba.set_num_threads(threads)
+        rows["serial_one_thread"] = [{k: v for k, v in r.items() if k != "wall_s"} for r in res["results"]]
         for kind in ("serial", "processes", "ray"):
             with make_executor(kind, workers=None if kind == "serial" else args.workers) as ex:
                 if kind != "serial":  # warm the workers (numba loads its kernels once per process)
@@ -39,10 +51,11 @@ def main() -> None:
                 res = run_suite(suite, Path(tmp) / kind, quiet=True, executor=ex, chunk=args.chunk)
                 out[f"{kind}_wall_s"] = round(time.perf_counter() - t0, 2)
             rows[kind] = [{k: v for k, v in r.items() if k != "wall_s"} for r in res["results"]]
-    out["rows_identical"] = rows["serial"] == rows["processes"] == rows["ray"]
+    out["rows_identical"] = rows["serial"] == rows["serial_one_thread"] == rows["processes"] == rows["ray"]
     tasks = -(-args.drops // args.chunk)
     for kind in ("processes", "ray"):
         out[f"{kind}_speedup"] = round(out["serial_wall_s"] / out[f"{kind}_wall_s"], 2)
+        out[f"{kind}_speedup_vs_one_thread"] = round(out["serial_one_thread_wall_s"] / out[f"{kind}_wall_s"], 2)
         out[f"{kind}_overhead_per_task_s"] = round(
             (out[f"{kind}_wall_s"] - out["serial_wall_s"] / args.workers) * args.workers / tasks, 3)
     print(json.dumps(out, indent=2))
