@@ -21,6 +21,7 @@ nav:
   - Clusters: clusters.md
   - Drop-log format: drop-log.md
   - Benchmark: benchmark.md
+  - Wind estimation: guidance.md
   - Training: training.md
   - Rerun: rerun.md
   - System identification: sysid.md

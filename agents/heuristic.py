@@ -21,25 +21,10 @@ import math
 
 import numpy as np
 
-from chute_env.actuators import drive_vectors_u, riser_directions_b
+from chute_env.actuators import drive_vectors_u
 from chute_env.agents.base import Controller, register
 from chute_env.observation import OBS_INDEX
-
-
-def measured_wind_error(o: np.ndarray, drive_ratio_single: float = 0.26) -> np.ndarray:
-    """(wind met - forecast) at the present altitude (m/s, ENU, shape (N, 2)) from observations.
-
-    The wind met is the ground velocity minus the canopy's own drive, estimated as drive_ratio_single times the
-    descent rate along -sum_k l_k e_k (riser k at body azimuth 45 + 90 (k - 1) deg), turned to ENU by the heading.
-    """
-    vd = np.maximum(-o[:, OBS_INDEX["vz"]], 1.0)
-    c, s = o[:, OBS_INDEX["cos_yaw"]], o[:, OBS_INDEX["sin_yaw"]]
-    e = riser_directions_b(45.0)
-    lb = o[:, OBS_INDEX["l1"]:OBS_INDEX["l4"] + 1]
-    bx, by = -(lb @ e[:, 0]), -(lb @ e[:, 1])
-    drive = drive_ratio_single * vd[:, None] * np.stack([bx * s + by * c, bx * c - by * s], axis=1)
-    v_h = o[:, [OBS_INDEX["vx"], OBS_INDEX["vy"]]]
-    return v_h - drive - o[:, [OBS_INDEX["forecast_wx"], OBS_INDEX["forecast_wy"]]]
+from chute_env.wind_estimator import measured_wind_error
 
 
 @register

@@ -30,13 +30,13 @@ import numpy as np
 
 from chute_env.actuators import pressure_from_relative_length
 from chute_env.agents.base import Controller, register
-from chute_env.agents.heuristic import measured_wind_error
 from chute_env.frames import euler_to_quat, r_ub_batch
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.observation import OBS_INDEX
 from chute_env.params import SystemParams
 from chute_env.simulator import DropSetup, Simulator, payload_state_u
 from chute_env.wind import WindProfile
+from chute_env.wind_estimator import measured_wind_error
 
 
 def rollout_step(decision_dt: float, holds) -> float:

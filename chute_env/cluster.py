@@ -478,8 +478,9 @@ def simulate_cluster(spec: ClusterSpec, *, altitude_msl: float = 1500.0, z_groun
                      release_xy: tuple[float, float] = (0.0, 0.0)) -> ClusterDrop:
     """Fly a cluster from ``altitude_msl`` in the mean wind (default calm) until the ground or t_end; the
     canopies start on a ring at ``flyout_rad`` (default :func:`default_flyout`) with every body at the wind plus
-    the steady descent rate. ``alpha_from_system``: every canopy's angle of attack against the payload's air velocity instead of its
-    own (Orion's assumption alpha' = theta' of Eq. 30, which leaves out the damping of the canopy's own motion)."""
+    the steady descent rate. ``alpha_from_system``: every canopy's angle of attack against the payload's air
+    velocity instead of its own (Orion's assumption alpha' = theta' of Eq. 30, which leaves out the damping of the
+    canopy's own motion)."""
     y0, (zw0, dzw, table) = _start(spec, altitude_msl, z_ground_msl, wind or WindProfile.uniform(0.0, 0.0),
                                    flyout_rad, azimuth_rad, t_end, dt, velocity_u, temperature_offset_k, atmosphere,
                                    release_xy)
