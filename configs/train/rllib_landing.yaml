@@ -9,7 +9,7 @@ policy_kwargs: {net_arch: [128, 128]}
 n_envs: 16
 normalize: {enabled: false}
 observation_frame: heading
-total_timesteps: 2400000
+total_timesteps: 1200000
 hyperparams: {n_steps: 512, batch_size: 512, n_epochs: 6, learning_rate: 0.0003, gamma: 0.995, ent_coef: 0.01}
 eval: {freq_steps: 300000, seed: 900000, episodes: 60}
 seed: 0
