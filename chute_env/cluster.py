@@ -352,7 +352,7 @@ def fly_cluster(y0, t0, t_end, dt, every, z_stop, cp, m_load, cds_load, dT, mode
     step = 0
     while True:
         cluster_rates(y, t, cp, m_load, cds_load, dT, model, z0, dzw, wtab, k1, ten)
-        last = t >= t_end - 1e-12 or y[2] <= z_stop
+        last = t >= t_end - 1e-12 or y[2] <= z_stop or not np.isfinite(y[2])
         if (step % every == 0 or last) and m < nmax:
             ts[m] = t
             ys[m] = y
