@@ -36,6 +36,7 @@ class SensorConfig(_Frozen):
     rate_std_radps: float = Field(0.01, ge=0.0, le=1.0)
     rate_bias_std_radps: float = Field(0.002, ge=0.0, le=0.1)
     imu_time_offset_s: float = Field(0.12, ge=-2.0, le=2.0, description="IMU clock ahead of GPS time")
+    gps_latency_s: float = Field(0.0, ge=0.0, le=2.0, description="GPS fixes stamped this late (true time + latency)")
     actuator_rate_hz: float = Field(10.0, gt=0.0, le=100.0)
     riser_length_std: float = Field(0.01, ge=0.0, le=0.2)
     sonde_spacing_m: float = Field(100.0, gt=0.0, le=2000.0)
@@ -69,7 +70,7 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
             for c, v in cols.items():
                 row[c] = v[k]
 
-    tg, g = _sample(truth, s.gps_rate_hz)
+    tg, g = _sample(truth, s.gps_rate_hz, s.gps_latency_s)
     n = len(tg)
     add(tg, {"x": g["x"] + rng.normal(0, s.gps_horizontal_std_m, n),
              "y": g["y"] + rng.normal(0, s.gps_horizontal_std_m, n),
@@ -102,7 +103,8 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
     zt = np.arange(setup.z_ground_msl, setup.release_u[2] + 50.0, 50.0)
     wt = setup.wind(zt)
     true = {"effects": [{"name": e.name, "params": v} for e, v in effects], "seed": seed,
-            "imu_time_offset_s": s.imu_time_offset_s, "attitude_bias_rad": att_bias.tolist(),
+            "imu_time_offset_s": s.imu_time_offset_s, "gps_latency_s": s.gps_latency_s,
+            "attitude_bias_rad": att_bias.tolist(),
             "rate_bias_radps": rate_bias.tolist(), "temperature_offset_k": setup.temperature_offset_k,
             "thermals": None if setup.thermals is None else np.asarray(setup.thermals).tolist(),
             "true_mean_wind": {"z": zt.tolist(), "wx": wt[:, 0].tolist(), "wy": wt[:, 1].tolist()},

@@ -12,9 +12,10 @@ from chute_env.droplog import read_drop_log, write_drop_log
 from chute_env.effects import EFFECTS, parse_effect
 from chute_env.scenario import load_scenario
 from chute_env.synth import SensorConfig, write_campaign, write_synthetic_drop
+from chute_env.sysid.compatibility import estimate_gps_latency, estimate_imu_offset
 from chute_env.sysid.flight import FlightDataError, load_flight
 from chute_env.sysid.pipeline import run_sysid
-from chute_env.sysid.replay import AERO, estimate_imu_offset, replay
+from chute_env.sysid.replay import AERO, replay
 from chute_env.sysid.report import write_report
 
 SCENARIO = load_scenario("sysid")
@@ -119,9 +120,29 @@ def test_imu_clock_offset_is_recovered(tmp_path, offset):
                          sensors=SensorConfig(imu_time_offset_s=offset))
     f = load_flight(tmp_path / "d")
     o = replay([f], [(0, ((AERO, AERO.values({})),))])[0]
-    d, corr = estimate_imu_offset(f, o)
-    assert corr > 0.7
-    assert d == pytest.approx(offset, abs=0.08)
+    est = estimate_imu_offset(f, o)
+    assert est.corr > 0.85 and 0.0 < est.se_s < 0.1
+    assert est.value_s == pytest.approx(offset, abs=0.08)
+    assert abs(est.value_s - offset) < 3.0 * est.se_s
+    assert est.applied == (abs(est.value_s) > 3.0 * est.se_s)
+    if offset == -0.4:
+        assert est.applied
+
+
+@pytest.mark.parametrize("latency", [0.0, 0.4])
+def test_gps_latency_is_found_against_the_imu_and_applied_only_when_significant(tmp_path, latency):
+    """The swing the IMU sees against the GPS velocity: a 0.4 s latency is found (within its error) and applied;
+    none is left alone rather than applied as a small number."""
+    write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 8,
+                         sensors=SensorConfig(imu_time_offset_s=0.0, gps_latency_s=latency))
+    f = load_flight(tmp_path / "d")
+    o = replay([f], [(0, ((AERO, AERO.values({})),))])[0]
+    est = estimate_gps_latency(f, o)
+    assert est.corr > 0.85 and 0.0 < est.se_s < 0.15
+    assert abs(est.value_s - latency) < max(0.1, 3.0 * est.se_s)
+    assert est.applied == (latency > 0)
+    if not est.applied:
+        assert "not significant" in est.reason
 
 
 def test_list_effects_json_matches_the_library_and_takes_user_modules(capsys):

@@ -9,8 +9,9 @@
    validation (:func:`scipy.interpolate.make_smoothing_spline`); derivatives come from the spline, never from
    differencing noisy samples.
 
-The IMU clock offset against GPS/telemetry time is estimated later, against a replay
-(:func:`chute_env.sysid.replay.estimate_imu_offset`), and applied with :meth:`Flight.shift_imu`.
+The sensors' clocks are checked later (:mod:`chute_env.sysid.compatibility`): the IMU clock against the
+telemetry, the GPS latency against the IMU; an estimate that passes its significance rule is applied with
+:meth:`Flight.shift_imu` or :meth:`Flight.shift_gps`.
 
 Errors (:class:`FlightDataError`) reject the log and name the file, line and column; everything the loader
 noticed but could work with is kept in ``Flight.notes``. No row is dropped silently.
@@ -66,6 +67,8 @@ class Flight:
     imu_offset_s: float
     notes: list[str] = field(default_factory=list)
     _imu_splines: tuple = ()
+    _gps_splines: tuple = ()  # (position splines, velocity splines), x y z each
+    gps_latency_s: float = 0.0
 
     def segment(self, i0: int, i1: int, name: str) -> Flight:
         """The grid samples i0..i1-1 as a flight of their own (a replay of it starts at t[i0], on the log clock)."""
@@ -87,6 +90,19 @@ class Flight:
             self.rates_b = np.stack([s(tt) for s in rate_spl], axis=1)
             self.yaw_rate_dot = rate_spl[2].derivative()(tt)
         self.imu_offset_s = offset_s
+        return self
+
+    def gps_velocity_at(self, times) -> np.ndarray:
+        """(n, 3) GPS velocity (m/s, ENU) from its spline at ``times`` on the GPS stamp clock."""
+        return np.stack([s(times) for s in self._gps_splines[1]], axis=1)
+
+    def shift_gps(self, latency_s: float) -> Flight:
+        """Resample position and velocity for a GPS ``latency_s`` behind the IMU clock (stamp = true + latency)."""
+        pos_spl, vel_spl = self._gps_splines
+        tt = self.t + latency_s
+        self.pos_u = np.stack([s(tt) for s in pos_spl], axis=1)
+        self.vel_u = np.stack([s(tt) for s in vel_spl], axis=1)
+        self.gps_latency_s = latency_s
         return self
 
     @property
@@ -210,7 +226,7 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
         system=system, z_ground_msl=float(log.meta["drop_zone_elevation_m"]),
         temperature_offset_k=float(atm.get("temperature_offset_k", 0.0)), atmosphere=str(atm.get("model", "isa")),
         imu_offset_s=0.0,
-        notes=notes, _imu_splines=(eul_spl, rate_spl),
+        notes=notes, _imu_splines=(eul_spl, rate_spl), _gps_splines=(pos_spl, vel_spl),
     ).shift_imu(0.0)
 
 

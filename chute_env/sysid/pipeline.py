@@ -34,9 +34,10 @@ from scipy import stats
 from chute_env.effects import EFFECTS, load_effect_module
 from chute_env.sysid import fit as fitmod
 from chute_env.sysid.candidates import library_candidates
+from chute_env.sysid.compatibility import estimate_gps_latency, estimate_imu_offset
 from chute_env.sysid.fit import Dataset, Structure, Term
 from chute_env.sysid.flight import Flight, FlightDataError, load_flight
-from chute_env.sysid.replay import AERO, estimate_imu_offset, replay
+from chute_env.sysid.replay import AERO, replay
 from chute_env.sysid.residuals import (
     SIGMA,
     channel_costs,
@@ -84,19 +85,30 @@ class Split:
     by_time: bool
 
 
-def align_imu_clocks(flights: list[Flight], min_corr: float = 0.7) -> None:
-    """Estimate and remove each drop's IMU clock offset against a nominal replay (controlled drops only)."""
+def align_clocks(flights: list[Flight]) -> dict[str, dict]:
+    """Estimate each drop's sensor clocks (:mod:`chute_env.sysid.compatibility`) and apply the significant ones:
+    first the IMU clock against telemetry (against a nominal replay; controlled drops only), then the GPS latency
+    against the IMU clock so aligned. Returns {drop: {"imu_clock": TimeShift, "gps_latency": TimeShift}}."""
     outs = replay(flights, [(i, ((AERO, AERO.values({k: getattr(f.system.aero, k) for k in AERO.params})),))
                             for i, f in enumerate(flights)])
+    found = {}
     for f, o in zip(flights, outs, strict=True):
-        d, c = estimate_imu_offset(f, o)
-        if c >= min_corr:
-            f.shift_imu(d)
-            f.notes.append(f"IMU clock ahead of GPS by {d:+.3f} s (yaw-response correlation {c:.2f}); removed")
-        elif f.controlled:
-            f.notes.append(f"IMU clock offset not estimated (yaw-response correlation {c:.2f} < {min_corr})")
-        else:
-            f.notes.append("IMU clock offset not estimated: no riser activity to align the yaw rate with")
+        imu = estimate_imu_offset(f, o)
+        if imu.applied:
+            f.shift_imu(imu.value_s)
+        gps = estimate_gps_latency(f, o)
+        if gps.applied:
+            f.shift_gps(gps.value_s)
+        for what, est in (("IMU clock ahead of telemetry", imu), ("GPS latency behind the IMU", gps)):
+            if est.applied:
+                f.notes.append(f"{what}: {est.value_s:+.3f} +- {est.se_s:.3f} s (correlation {est.corr:.2f}); "
+                               "removed")
+            elif math.isfinite(est.se_s):
+                f.notes.append(f"{what}: {est.value_s:+.3f} +- {est.se_s:.3f} s not applied ({est.reason})")
+            else:
+                f.notes.append(f"{what}: not estimated ({est.reason})")
+        found[f.name] = {"imu_clock": imu, "gps_latency": gps}
+    return found
 
 
 def split(flights: list[Flight]) -> Split:
@@ -372,7 +384,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     if not logs:
         raise FlightDataError("no drop logs given")
     flights = [load_flight(p, name=p.name) for p in logs]
-    align_imu_clocks(flights)
+    clocks = align_clocks(flights)
     sp = split(flights)
     say(f"{len(flights)} drops: fitting on {sp.fit_names}, held out {sp.heldout_names}"
         + (" (held-out time)" if sp.by_time else ""))
@@ -400,6 +412,8 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "drops": {"fit": sp.fit_names, "heldout": sp.heldout_names, "heldout_by_time": sp.by_time},
         "loader_notes": {f.name: f.notes for f in flights},
         "imu_time_offset_s": {f.name: f.imu_offset_s for f in flights},
+        "gps_latency_s": {f.name: f.gps_latency_s for f in flights},
+        "time_shifts": {name: {k: v.to_json() for k, v in c.items()} for name, c in clocks.items()},
         "baseline": {"steps": steps, "factors": baseline.terms[0].values},
         "factors": base_ci,
         "effects": effects,

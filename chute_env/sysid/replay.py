@@ -20,7 +20,7 @@ from chute_env.frames import euler_to_quat, quat_to_euler, r_ub_batch
 from chute_env.kernel import StateVector
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.simulator import DropSetup, SimulationError, Simulator
-from chute_env.sysid.flight import GRID_DT, Flight, highpass
+from chute_env.sysid.flight import GRID_DT, Flight
 
 
 class AeroFactors(Effect):
@@ -109,46 +109,3 @@ def replay(flights: list[Flight], jobs: list[tuple[int, tuple]]) -> list[ReplayO
         out.append(ReplayOutput(pos, vel, eul, state.omega_b.copy(), l_hist[:m, j].copy(),
                                 min(m, int(n_flying[j])), bool(valid[j])))
     return out
-
-
-MAX_OFFSET_S = 2.0
-
-
-def estimate_imu_offset(flight: Flight, out: ReplayOutput) -> tuple[float, float]:
-    """(offset (s), correlation) of the IMU clock against GPS/telemetry time, IMU stamp = true time + offset.
-
-    The yaw rate answers the riser transitions within a second (Eq. 23: the dynamic-asymmetry moment, damped in
-    T_r) and turbulence hardly drives it, so a yaw rate computed on the GPS clock is a clean reference: from the
-    riser telemetry through Eq. 23 (dr/dt = c C_n(l) - r / T_r; the scale c does not matter) when the log has it,
-    else the replay's. The offset is the lag that best aligns the measured yaw rate with the reference
-    (high-passed, lags within +-2 s, 0.01 s steps, parabolic peak). Only drops with riser activity have one."""
-    eul_spl, rate_spl = flight._imu_splines
-    if rate_spl is None or not flight.controlled:
-        return 0.0, 0.0
-    from chute_env.aerodynamics import yaw_asymmetry_coefficient
-
-    n = min(out.n_flying, len(flight.t))
-    core = slice(int(MAX_OFFSET_S / GRID_DT) + 1, n - int(MAX_OFFSET_S / GRID_DT) - 1)
-    if flight.lbar is not None:
-        c = flight.system.control
-        cn = np.array([yaw_asymmetry_coefficient(lb, c.yaw_moment_peak) for lb in flight.lbar[:n]])
-        decay = math.exp(-GRID_DT / c.yaw_damping_time_s)
-        r_ref = np.zeros(n)
-        for k in range(1, n):
-            r_ref[k] = decay * r_ref[k - 1] + 0.5 * GRID_DT * (cn[k] + cn[k - 1])
-        ref = highpass(r_ref)[core]
-    else:
-        ref = highpass(out.rates_b[:n, 2])[core]
-    lags = np.arange(-MAX_OFFSET_S, MAX_OFFSET_S + 1e-9, 0.01)
-    corr = np.empty(len(lags))
-    for k, d in enumerate(lags):
-        m = highpass(rate_spl[2](flight.t[:n] + d))[core]
-        corr[k] = np.dot(m, ref) / math.sqrt(np.dot(m, m) * np.dot(ref, ref) + 1e-30)
-    k = int(np.argmax(corr))
-    d = float(lags[k])
-    if 0 < k < len(lags) - 1:
-        c0, c1, c2 = corr[k - 1], corr[k], corr[k + 1]
-        den = c0 - 2 * c1 + c2
-        if den < 0:
-            d += 0.5 * (c0 - c2) / den * 0.01
-    return d, float(corr[k])

@@ -10,7 +10,8 @@
   ``descent_rate_rms_mps``, ``heading_rms_deg``, ``touchdown_miss_m``;
 - ``residual_tests`` (whiteness, spectral peak, command cross-correlation; before / after on the held-out drops),
   ``attribution`` (every round's candidates and their scores), ``baseline`` (the two steps), ``drops``,
-  ``loader_notes``, ``imu_time_offset_s``, ``channel_scales``, ``thresholds``, ``chute_env_version``.
+  ``loader_notes``, ``imu_time_offset_s``, ``gps_latency_s``, ``time_shifts`` (every clock estimate with its
+  standard error, correlation and whether it was applied), ``channel_scales``, ``thresholds``, ``chute_env_version``.
 """
 
 from __future__ import annotations

@@ -1,0 +1,177 @@
+"""Data compatibility: the sensors' clocks against each other, estimated with their uncertainty before any fit.
+
+Flight-test practice checks the kinematic consistency of the sensors before it identifies anything (Jategaonkar,
+Flight Vehicle System Identification, ch. 10): a time shift between two sensors that is not removed is fitted as
+dynamics. Two shifts matter for a parachute log, both found by aligning a signal with a reference that comes from
+another sensor (the telemetry clock is the reference of the commands and of the riser lengths):
+
+* **IMU clock against telemetry** (IMU stamp = true time + offset): the measured yaw rate against the yaw rate the
+  riser telemetry implies through Eq. 23 (:func:`estimate_imu_offset`); only drops with riser activity have one.
+* **GPS latency against the IMU** (GPS stamp = true time + latency): the container's horizontal velocity swings
+  with the pendulum (Table 3: about 0.11 Hz), and its swing part is the IMU's ``R_ub (omega_b x r_pl)``, the
+  velocity of the container about the confluence point from the IMU attitude and rates alone. The canopy's own
+  velocity varies slowly (it moves with the air and a large apparent mass), so both high-passed signals carry the
+  swing, and the lag that aligns them is the GPS latency against the IMU clock. Model-free: no aerodynamic
+  coefficient enters.
+
+Each estimate carries a delete-one-segment jackknife standard error (the flight cut into ``SEGMENTS`` pieces; the
+lag re-estimated with each piece left out), and the significance rule is one sentence: **a time shift is applied
+only when its alignment correlation is at least ``MIN_CORR`` and it differs from zero by more than ``Z_APPLY``
+standard errors**; otherwise it is reported and left alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from chute_env.frames import euler_to_quat, r_ub_batch
+from chute_env.mass_properties import compute_mass_properties
+from chute_env.sysid.flight import GRID_DT, HIGHPASS_S, Flight, highpass
+
+if TYPE_CHECKING:  # annotations only
+    from chute_env.sysid.replay import ReplayOutput
+
+SEGMENTS = 8
+Z_APPLY = 3.0  # 2 applied a -0.10 +- 0.045 s GPS latency to a drop that had none (development seed 8)
+MIN_CORR = 0.85  # chosen on development seeds 100-105 (uncontrolled drops' swing lags reach 0.75, biased)
+MAX_LAG_S = 2.0
+LAG_STEP_S = 0.01
+SWING_HIGHPASS_S = 20.0  # s: keeps the 9-s pendulum, drops the drift with the wind
+
+
+@dataclass(frozen=True)
+class TimeShift:
+    """One sensor clock estimate: ``value_s`` (s), its jackknife ``se_s``, the alignment correlation, and whether
+    it was applied (the module's significance rule); ``reason`` says why not when it was not."""
+
+    value_s: float
+    se_s: float
+    corr: float
+    applied: bool
+    reason: str = ""
+
+    def to_json(self) -> dict:
+        """The fields, with ``se_s`` null when nothing was estimated (JSON has no infinity)."""
+        return asdict(self) | {"se_s": self.se_s if math.isfinite(self.se_s) else None}
+
+
+
+def _peak(lags: np.ndarray, corr: np.ndarray) -> float:
+    """Lag of the correlation maximum, refined by a parabola through its neighbours."""
+    k = int(np.argmax(corr))
+    d = float(lags[k])
+    if 0 < k < len(lags) - 1:
+        c0, c1, c2 = corr[k - 1], corr[k], corr[k + 1]
+        den = c0 - 2 * c1 + c2
+        if den < 0:
+            d += 0.5 * (c0 - c2) / den * (lags[1] - lags[0])
+    return d
+
+
+def lag_estimate(measured_at, reference: np.ndarray, t: np.ndarray, *, max_lag_s: float = MAX_LAG_S,
+                 highpass_s: float = HIGHPASS_S) -> tuple[float, float, float]:
+    """(lag (s), jackknife standard error (s), correlation at the lag) that best aligns ``measured_at(t + lag)``
+    with ``reference`` on the grid ``t``. ``measured_at`` evaluates the measured signal (1-D or (n, k)) at any
+    times; ``reference`` is already high-passed. Both are high-passed over ``highpass_s`` and compared on the
+    core that every lag reaches."""
+    ref = reference if reference.ndim == 2 else reference[:, None]
+    n = len(t)
+    edge = int(max_lag_s / GRID_DT) + 1
+    core = slice(edge, n - edge)
+    if n - 2 * edge < 4 * SEGMENTS:
+        return 0.0, math.inf, 0.0
+    r = ref[core]
+    seg = np.array_split(np.arange(r.shape[0]), SEGMENTS)
+    lags = np.arange(-max_lag_s, max_lag_s + 1e-9, LAG_STEP_S)
+    # per lag and segment: the sums the correlation needs, so every leave-one-out estimate is a subtraction
+    mr = np.empty((len(lags), SEGMENTS))
+    mm = np.empty((len(lags), SEGMENTS))
+    rr = np.array([np.sum(r[s] ** 2) for s in seg])
+    for k, d in enumerate(lags):
+        m = np.asarray(measured_at(t + d), dtype=float)
+        m = m if m.ndim == 2 else m[:, None]
+        m = np.stack([highpass(m[:, j], highpass_s) for j in range(m.shape[1])], axis=1)[core]
+        mr[k] = [np.sum(m[s] * r[s]) for s in seg]
+        mm[k] = [np.sum(m[s] ** 2) for s in seg]
+
+    def corr_of(keep):
+        return mr[:, keep].sum(axis=1) / np.sqrt(mm[:, keep].sum(axis=1) * rr[keep].sum() + 1e-30)
+
+    full = corr_of(np.ones(SEGMENTS, dtype=bool))
+    d = _peak(lags, full)
+    loo = []
+    for j in range(SEGMENTS):
+        keep = np.ones(SEGMENTS, dtype=bool)
+        keep[j] = False
+        loo.append(_peak(lags, corr_of(keep)))
+    loo = np.array(loo)
+    se = math.sqrt((SEGMENTS - 1) / SEGMENTS * float(np.sum((loo - loo.mean()) ** 2)))
+    return d, max(se, LAG_STEP_S / math.sqrt(12.0)), float(np.interp(d, lags, full))
+
+
+def judge(value: float, se: float, corr: float) -> TimeShift:
+    """The module's significance rule applied to one estimate."""
+    if corr < MIN_CORR:
+        return TimeShift(value, se, corr, False, f"alignment correlation {corr:.2f} < {MIN_CORR}")
+    if abs(value) <= Z_APPLY * se:
+        return TimeShift(value, se, corr, False, f"|{value:+.3f}| s within {Z_APPLY:g} standard errors "
+                                                  f"({se:.3f} s) of zero: not significant")
+    return TimeShift(value, se, corr, True)
+
+
+def swing_velocity_u(euler: np.ndarray, rates_b: np.ndarray, z_pl: float) -> np.ndarray:
+    """(n, 3) velocity of the container about the confluence point, ENU (m/s): R_ub (omega_b x r_pl) from the
+    attitude ``euler`` (roll, pitch, yaw; rad) and body rates (rad/s), r_pl = (0, 0, z_pl) in {b} (m)."""
+    r = r_ub_batch(euler_to_quat(euler[:, 0], euler[:, 1], euler[:, 2]).T)
+    arm = np.stack([rates_b[:, 1] * z_pl, -rates_b[:, 0] * z_pl, np.zeros(len(rates_b))], axis=1)
+    return np.einsum("nij,nj->ni", r, arm)
+
+
+def estimate_gps_latency(flight: Flight, out: ReplayOutput | None = None) -> TimeShift:
+    """GPS latency against the IMU clock from the pendulum swing (module docstring), judged by the rule. With a
+    replay ``out`` on the telemetry clock, the confluence point's velocity (the glide the commands cause, which the
+    IMU cannot see) is taken from it and added to the reference."""
+    if not np.isfinite(flight.rates_b).all():
+        return TimeShift(0.0, math.inf, 0.0, False, "no body rates: the swing velocity needs them")
+    z_pl = compute_mass_properties(flight.system).components[3].z_m
+    ref = swing_velocity_u(flight.euler, flight.rates_b, z_pl)[:, :2]
+    if out is not None:
+        n = min(out.n_flying, len(flight.t))
+        glide = out.vel_u - swing_velocity_u(out.euler, out.rates_b, z_pl)
+        ref[:n] += glide[:n, :2]
+        ref = ref[:n]
+    ref = np.stack([highpass(ref[:, j], SWING_HIGHPASS_S) for j in range(2)], axis=1)
+    d, se, c = lag_estimate(lambda tt: flight.gps_velocity_at(tt)[:, :2], ref, flight.t[:len(ref)],
+                            highpass_s=SWING_HIGHPASS_S)
+    return judge(d, se, c)
+
+def estimate_imu_offset(flight: Flight, out: ReplayOutput) -> TimeShift:
+    """The IMU clock against GPS/telemetry time (IMU stamp = true time + offset), judged by the module's rule.
+
+    The yaw rate answers the riser transitions within a second (Eq. 23: the dynamic-asymmetry moment, damped in
+    T_r) and turbulence hardly drives it, so a yaw rate computed on the telemetry clock is a clean reference: from
+    the riser telemetry through Eq. 23 (dr/dt = c C_n(l) - r / T_r; the scale c does not matter) when the log has
+    it, else the replay ``out``'s. Only drops with riser activity have one."""
+    from chute_env.aerodynamics import yaw_asymmetry_coefficient
+
+    eul_spl, rate_spl = flight._imu_splines
+    if rate_spl is None:
+        return TimeShift(0.0, math.inf, 0.0, False, "no body rates")
+    if not flight.controlled:
+        return TimeShift(0.0, math.inf, 0.0, False, "no riser activity to align the yaw rate with")
+    n = min(out.n_flying, len(flight.t))
+    if flight.lbar is not None:
+        c = flight.system.control
+        cn = np.array([yaw_asymmetry_coefficient(lb, c.yaw_moment_peak) for lb in flight.lbar[:n]])
+        decay = math.exp(-GRID_DT / c.yaw_damping_time_s)
+        r_ref = np.zeros(n)
+        for k in range(1, n):
+            r_ref[k] = decay * r_ref[k - 1] + 0.5 * GRID_DT * (cn[k] + cn[k - 1])
+    else:
+        r_ref = out.rates_b[:n, 2]
+    d, se, corr = lag_estimate(rate_spl[2], highpass(r_ref), flight.t[:n])
+    return judge(d, se, corr)
