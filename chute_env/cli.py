@@ -660,7 +660,7 @@ def _cmd_sysid(args) -> int:
     check_output_folder(args.out, **REPORT_FOLDER)
     names = args.candidates.split(",") if args.candidates else None
     say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr))
-    result = run_sysid(args.logs, candidates=names, progress=say)
+    result = run_sysid(args.logs, candidates=names, progress=say, method=args.method)
     rep = write_report(result, Path(args.out), plots=not args.no_plots, rrd=not args.no_rrd)
     print(json.dumps({"out": args.out, "effects": rep["effects"], "unexplained": rep["unexplained"],
                       "remaining": rep["remaining"], "metrics": rep["metrics"]}, indent=2))
@@ -833,6 +833,9 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--effect-module", action="append", default=[], help="import path of a module of user effects "
                    "(added to the candidates)")
     i.add_argument("--candidates", help="comma-separated effect names to consider (default: the whole library)")
+    i.add_argument("--method", choices=("output-error", "filter-error"), default="output-error",
+                   help="output error (sensor noise only) or filter error (gusts as Kalman-filter states, their "
+                   "smoothed estimate written as wind_estimate/DROP.csv); default output-error")
     i.add_argument("--no-plots", action="store_true")
     i.add_argument("--no-rrd", action="store_true")
     i.add_argument("--quiet", action="store_true", help="no progress on stderr")

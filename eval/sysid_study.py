@@ -52,9 +52,9 @@ USER_MODULE = Path(__file__).resolve().parents[1] / "examples" / "user_effects.p
 LIBRARY = tuple(EFFECTS)  # the candidates: the package's library, before any user module registers
 
 
-def run_case(case: str, seed: int, work: Path, scenario) -> dict:
+def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-error") -> dict:
     """One campaign: ``case`` is 'none', a library effect, 'A+B' (two at once) or 'user:NAME' (an effect given
-    to synth-drop only, never to the candidates)."""
+    to synth-drop only, never to the candidates); identified by ``method`` (output-error or filter-error)."""
     rng = np.random.default_rng(seed)
     names = [] if case == "none" else case.removeprefix("user:").split("+")
     effects = []
@@ -65,7 +65,7 @@ def run_case(case: str, seed: int, work: Path, scenario) -> dict:
     folder = work / f"{case.replace(':', '_')}_{seed}"
     write_campaign(folder, scenario, [seed * 10 + k for k in range(6)], effects=tuple(effects))
     t0 = time.perf_counter()
-    rep = public(run_sysid([folder], candidates=LIBRARY))
+    rep = public(run_sysid([folder], candidates=LIBRARY, method=method))
     wall = time.perf_counter() - t0
     claimed = {e["name"]: e for e in rep["effects"]}
     params = []
@@ -77,7 +77,12 @@ def run_case(case: str, seed: int, work: Path, scenario) -> dict:
                 params.append({"effect": eff.name, "param": k, "true": v, "value": found["params"][k]["value"],
                                "ci95": [lo, hi], "inside": bool(lo <= v <= hi)})
     m = rep["metrics"]
-    return {"case": case, "seed": seed, "injected": {e.name: v for e, v in effects}, "claimed": sorted(claimed),
+    k_true = scenario.system.aero.k_cd0
+    lo, hi = rep["factors"]["k_cd0"]["ci95"]
+    return {"case": case, "seed": seed, "method": method,
+            "k_cd0": {"true": k_true, "value": rep["factors"]["k_cd0"]["value"], "ci95": [lo, hi],
+                      "inside": bool(lo <= k_true <= hi)},
+            "injected": {e.name: v for e, v in effects}, "claimed": sorted(claimed),
             "named": (not claimed if case == "none" or case.startswith("user:")
                       else all(e.name in claimed for e, _ in effects)),
             "unexplained": rep["unexplained"], "remaining": rep["remaining"], "params": params,
@@ -89,8 +94,8 @@ def summarize(rows: list[dict]) -> str:
     claimed), held-out metrics before -> after (medians), runs with position RMS at least halved, parameters
     inside their 95 % intervals, runs reported unexplained."""
     lines = ["| case | runs | named | position RMS (m) | descent-rate RMS (m/s) | heading RMS (deg) | "
-             "touchdown miss (m) | position halved | params in ci95 | unexplained |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "touchdown miss (m) | position halved | params in ci95 | k_CD0 in ci95 | innovation RMS | unexplained |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for case in dict.fromkeys(r["case"] for r in rows):
         rs = [r for r in rows if r["case"] == case]
 
@@ -101,20 +106,25 @@ def summarize(rows: list[dict]) -> str:
 
         halved = sum(r["heldout_after"]["position_rms_m"] <= 0.5 * r["heldout_before"]["position_rms_m"] for r in rs)
         ps = [p for r in rs for p in r["params"]]
+        k_in = sum(r["k_cd0"]["inside"] for r in rs if not r["injected"]) if "k_cd0" in rs[0] else 0
+        k_of = sum(1 for r in rs if not r["injected"]) if "k_cd0" in rs[0] else 0
+        nu = med("innovation_rms") if "innovation_rms" in rs[0]["heldout_after"] else "-"
         lines.append(f"| {case} | {len(rs)} | {sum(r['named'] for r in rs)} | {med('position_rms_m')} | "
                      f"{med('descent_rate_rms_mps')} | {med('heading_rms_deg')} | {med('touchdown_miss_m')} | "
-                     f"{halved} | {sum(p['inside'] for p in ps)}/{len(ps)} | {sum(r['unexplained'] for r in rs)} |")
+                     f"{halved} | {sum(p['inside'] for p in ps)}/{len(ps)} | {k_in}/{k_of} | {nu} | "
+                     f"{sum(r['unexplained'] for r in rs)} |")
     return "\n".join(lines) + "\n"
 
 
 def study_task(job: tuple) -> dict:
     """One campaign as a task for any executor (chute_env.executor): its own work folder, the user effect module
     loaded in the worker that runs it."""
-    case, seed = job
+    case, seed, method, turbulence = job
     if case.startswith("user:") and USER_MODULE.is_file():
         load_effect_module(str(USER_MODULE))
     with tempfile.TemporaryDirectory() as tmp:
-        return run_case(case, seed, Path(tmp), load_scenario("sysid"))
+        scenario = load_scenario("sysid", {"turbulence": {"intensity_scale": turbulence}})
+        return run_case(case, seed, Path(tmp), scenario, method)
 
 
 def main(argv=None) -> int:
@@ -126,10 +136,16 @@ def main(argv=None) -> int:
     ap.add_argument("--first-seed", type=int, default=1000)
     ap.add_argument("--cases", default=",".join(["none", *DRAWS, "rigging_yaw_bias+breathing",
                                                  "user:sluggish_yaw"]))
+    ap.add_argument("--method", choices=("output-error", "filter-error"), default="output-error")
+    ap.add_argument("--turbulence", type=float, default=0.3,
+                    help="turbulence intensity as a fraction of the MIL-spec light level (the sysid scenario: 0.3)")
     ap.add_argument("--out", required=True)
     executor_options(ap)
     args = ap.parse_args(argv)
-    jobs = [(case, args.first_seed + k) for case in args.cases.split(",") for k in range(args.seeds)]
+    if not 0.0 <= args.turbulence <= 5.0:
+        ap.error(f"--turbulence {args.turbulence}: allowed 0-5 (the scenario's intensity_scale)")
+    jobs = [(case, args.first_seed + k, args.method, args.turbulence) for case in args.cases.split(",")
+            for k in range(args.seeds)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 

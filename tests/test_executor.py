@@ -108,10 +108,11 @@ def test_a_two_node_ray_cluster_gives_the_serial_rows(serial, tmp_path, monkeypa
 
 @pytest.mark.slow
 def test_sysid_study_campaigns_are_the_same_in_worker_processes():
-    """The study's task (one campaign: synth-drops, then chute sysid) gives the same row in a worker process."""
+    """The study's task (one campaign: synth-drops, then chute sysid by filter error) gives the same row in a worker
+    process."""
     from chute_env.eval.sysid_study import study_task
 
-    jobs = [("breathing", 1000)]
+    jobs = [("breathing", 1000, "filter-error", 0.3)]
     with make_executor("processes", workers=1) as ex:
         par = ex.map(study_task, jobs)
     ser = [study_task(j) for j in jobs]

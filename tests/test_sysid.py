@@ -190,6 +190,31 @@ def test_sysid_names_an_undeclared_yaw_bias_and_cuts_the_heading_error(yaw_bias_
     assert "rigging_yaw_bias" in (tmp_path / "report" / "report.md").read_text()
 
 
+def test_filter_error_sysid_names_the_yaw_bias_and_writes_the_wind_it_met(yaw_bias_campaign, tmp_path, capsys):
+    """`--method filter-error` on three drops of the campaign: the bias named from the yaw channel, k_CD0 of the
+    effect-free drag within 2.5 % (two fitting drops: no jackknife, and the asymptotic interval missed the truth
+    by 0.002 here), the noise model reported (the vertical gust intensity near the scenario's 0.3), held-out
+    innovations near unit RMS, and the smoothed wind of every drop written."""
+    logs = [str(yaw_bias_campaign / f"drop_0{k}") for k in (0, 2, 3)]
+    out = tmp_path / "fe"
+    assert main(["sysid", *logs, "--out", str(out), "--method", "filter-error", "--no-rrd", "--no-plots",
+                 "--quiet"]) == 0
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["method"] == "filter-error"
+    assert [e["name"] for e in rep["effects"]] == ["rigging_yaw_bias"]
+    assert rep["effects"][0]["params"]["cn0"]["value"] == pytest.approx(4e-4, rel=0.15)
+    assert rep["factors"]["k_cd0"]["value"] == pytest.approx(SCENARIO.system.aero.k_cd0, rel=0.025)
+    assert 0.1 < rep["noise_model"]["vertical"]["intensity"] < 0.9
+    assert 0.7 < rep["metrics"]["after"]["heldout"]["innovation_rms"] < 1.5
+    for k in (0, 2, 3):
+        text = (out / "wind_estimate" / f"drop_0{k}.csv").read_text().splitlines()
+        assert text[0] == "t,z,wx,wy,w_up,sd_wx,sd_wy,sd_w_up" and len(text) > 200
+    with pytest.raises(SystemExit) as exc:
+        main(["sysid", *logs, "--out", str(tmp_path / "x"), "--method", "kalman"])
+    assert exc.value.code == 2 and "invalid choice: 'kalman'" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
 def test_sysid_claims_nothing_without_an_effect(tmp_path):
     write_campaign(tmp_path, SCENARIO, [800 + k for k in range(6)])
     rep = run_sysid([tmp_path])

@@ -28,9 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from chute_env.frames import euler_to_quat, r_ub_batch
-from chute_env.mass_properties import compute_mass_properties
-from chute_env.sysid.flight import GRID_DT, HIGHPASS_S, Flight, highpass
+from chute_env.sysid.flight import GRID_DT, HIGHPASS_S, Flight, highpass, payload_arm_u
 
 if TYPE_CHECKING:  # annotations only
     from chute_env.sysid.replay import ReplayOutput
@@ -123,25 +121,17 @@ def judge(value: float, se: float, corr: float) -> TimeShift:
     return TimeShift(value, se, corr, True)
 
 
-def swing_velocity_u(euler: np.ndarray, rates_b: np.ndarray, z_pl: float) -> np.ndarray:
-    """(n, 3) velocity of the container about the confluence point, ENU (m/s): R_ub (omega_b x r_pl) from the
-    attitude ``euler`` (roll, pitch, yaw; rad) and body rates (rad/s), r_pl = (0, 0, z_pl) in {b} (m)."""
-    r = r_ub_batch(euler_to_quat(euler[:, 0], euler[:, 1], euler[:, 2]).T)
-    arm = np.stack([rates_b[:, 1] * z_pl, -rates_b[:, 0] * z_pl, np.zeros(len(rates_b))], axis=1)
-    return np.einsum("nij,nj->ni", r, arm)
-
-
 def estimate_gps_latency(flight: Flight, out: ReplayOutput | None = None) -> TimeShift:
     """GPS latency against the IMU clock from the pendulum swing (module docstring), judged by the rule. With a
     replay ``out`` on the telemetry clock, the confluence point's velocity (the glide the commands cause, which the
     IMU cannot see) is taken from it and added to the reference."""
     if not np.isfinite(flight.rates_b).all():
         return TimeShift(0.0, math.inf, 0.0, False, "no body rates: the swing velocity needs them")
-    z_pl = compute_mass_properties(flight.system).components[3].z_m
-    ref = swing_velocity_u(flight.euler, flight.rates_b, z_pl)[:, :2]
+    z_pl = flight.z_payload_m
+    ref = payload_arm_u(flight.euler, flight.rates_b, z_pl)[1][:, :2]
     if out is not None:
         n = min(out.n_flying, len(flight.t))
-        glide = out.vel_u - swing_velocity_u(out.euler, out.rates_b, z_pl)
+        glide = out.vel_u - payload_arm_u(out.euler, out.rates_b, z_pl)[1]
         ref[:n] += glide[:n, :2]
         ref = ref[:n]
     ref = np.stack([highpass(ref[:, j], SWING_HIGHPASS_S) for j in range(2)], axis=1)

@@ -15,6 +15,7 @@ import numpy as np
 from scipy import optimize
 
 from chute_env.effects import Effect
+from chute_env.sysid.filter_error import NoiseModel, innovations
 from chute_env.sysid.flight import Flight
 from chute_env.sysid.replay import AERO, replay
 from chute_env.sysid.residuals import channels, normalized_parts, wind_basis
@@ -73,10 +74,13 @@ class Structure:
 
 @dataclass
 class Dataset:
-    """Flights with their wind bases and the channel scales of the cost."""
+    """Flights with their wind bases, the channel scales of the cost, and, for the filter-error method, the noise
+    of the translational error model (:mod:`chute_env.sysid.filter_error`): with it, every residual row also
+    carries the filter's whitened innovations, and the cost sums them in place of the translational channels."""
 
     flights: list[Flight]
     scales: dict | None = None
+    noise: NoiseModel | None = None
 
     def __post_init__(self):
         self.bases = [wind_basis(f) for f in self.flights]
@@ -89,7 +93,10 @@ class Dataset:
         for _ in structures:
             row = []
             for i, f in enumerate(self.flights):
-                row.append(channels(f, outs[k], self.bases[i]))
+                r = channels(f, outs[k], self.bases[i])
+                if self.noise is not None:
+                    r |= innovations(r, self.noise)
+                row.append(r)
                 k += 1
             res.append(row)
         return res
@@ -196,7 +203,7 @@ def jackknife_se(data: Dataset, structure: Structure) -> np.ndarray | None:
     est = []
     for k in range(n):
         keep = [i for i in range(n) if i != k]
-        sub = Dataset([data.flights[i] for i in keep], data.scales)
+        sub = Dataset([data.flights[i] for i in keep], data.scales, data.noise)
         est.append(fit(sub, structure, max_nfev=10).structure.theta())
     est = np.array(est)
     return np.sqrt((n - 1) / n * np.sum((est - est.mean(axis=0)) ** 2, axis=0))

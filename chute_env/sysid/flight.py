@@ -20,6 +20,7 @@ noticed but could work with is kept in ``Flight.notes``. No row is dropped silen
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +30,8 @@ from scipy.interpolate import make_smoothing_spline
 from scipy.ndimage import uniform_filter1d
 
 from chute_env.droplog import DropLog, DropLogError, read_drop_log
+from chute_env.frames import euler_to_quat, r_ub_batch
+from chute_env.mass_properties import compute_mass_properties
 from chute_env.params import ConfigError, SystemParams, validate_model
 from chute_env.wind import WindProfile
 
@@ -68,6 +71,7 @@ class Flight:
     notes: list[str] = field(default_factory=list)
     _imu_splines: tuple = ()
     _gps_splines: tuple = ()  # (position splines, velocity splines), x y z each
+    _gps_raw: tuple = ()  # (fix times, positions (m, 3), velocities (m, 3) or None): the fixes as logged
     gps_latency_s: float = 0.0
 
     def segment(self, i0: int, i1: int, name: str) -> Flight:
@@ -96,6 +100,17 @@ class Flight:
         """(n, 3) GPS velocity (m/s, ENU) from its spline at ``times`` on the GPS stamp clock."""
         return np.stack([s(times) for s in self._gps_splines[1]], axis=1)
 
+    def gps_fixes_on_grid(self) -> tuple[np.ndarray, np.ndarray]:
+        """(n, 3) position and (n, 3) velocity of the raw GPS fixes, linearly interpolated to the grid (latency
+        removed; NaN velocity when the log has none): unsmoothed, so their errors stay white from one grid sample
+        to the next, which a Kalman filter needs (:mod:`chute_env.sysid.filter_error`)."""
+        tg, pos, vel = self._gps_raw
+        tt = self.t + self.gps_latency_s
+        p = np.stack([np.interp(tt, tg, pos[:, j]) for j in range(3)], axis=1)
+        if vel is None:
+            return p, np.full_like(p, np.nan)
+        return p, np.stack([np.interp(tt, tg, vel[:, j]) for j in range(3)], axis=1)
+
     def shift_gps(self, latency_s: float) -> Flight:
         """Resample position and velocity for a GPS ``latency_s`` behind the IMU clock (stamp = true + latency)."""
         pos_spl, vel_spl = self._gps_splines
@@ -104,6 +119,11 @@ class Flight:
         self.vel_u = np.stack([s(tt) for s in vel_spl], axis=1)
         self.gps_latency_s = latency_s
         return self
+
+    @functools.cached_property
+    def z_payload_m(self) -> float:
+        """The container centroid's z in {b} (m below the confluence point), from the declared system."""
+        return compute_mass_properties(self.system).components[3].z_m
 
     @property
     def controlled(self) -> bool:
@@ -140,7 +160,9 @@ def _spline(t, y):
     return make_smoothing_spline(t, y, lam=lam_best / 0.8)  # fitted on 4/5 of the samples
 
 
-DESCENT_RATIO = (0.5, 2.0)  # measured / model steady descent rate; feet read as metres give 3.3
+# measured / model steady descent rate; feet read as metres give 3.3. The lower bound leaves room for rising air:
+# a drop through a 2 m/s thermal in full MIL-spec light turbulence descended at 0.46 x the model's rate.
+DESCENT_RATIO = (0.3, 2.5)
 RATE_SLOPE = (0.5, 2.0)  # IMU rates / rates from the IMU attitude's derivative; deg/s read as rad/s give 57
 MIN_RATE_RMS = 0.02  # rad/s of attitude motion needed before the rate slope means anything
 
@@ -207,7 +229,7 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
     for c in ("x", "y", "z", "action"):
         if c not in tr:
             raise FlightDataError(f"{tpath}: line 1: column {c!r} is required for identification")
-    tg, pos_spl, vel_spl = _gps_track(tr, tpath, notes)
+    tg, pos_spl, vel_spl, raw = _gps_track(tr, tpath, notes)
     sonde, system, atm = _sonde_and_meta(log, path, pos_spl[2](tg), notes)
     ti, eul_spl, rate_spl = _imu(tr, tpath, notes)
     check_plausible(tpath, tg, pos_spl, ti, eul_spl, rate_spl, system=system,
@@ -227,6 +249,7 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
         temperature_offset_k=float(atm.get("temperature_offset_k", 0.0)), atmosphere=str(atm.get("model", "isa")),
         imu_offset_s=0.0,
         notes=notes, _imu_splines=(eul_spl, rate_spl), _gps_splines=(pos_spl, vel_spl),
+        _gps_raw=raw,
     ).shift_imu(0.0)
 
 
@@ -254,7 +277,7 @@ def _gps_track(tr: dict, tpath: Path, notes: list[str]):
     pos_spl = [_spline(tg, pos[:, j]) for j in range(3)]
     if not all(c in tr and np.isfinite(tr[c][gps]).all() for c in ("vx", "vy", "vz")):
         notes.append(f"{tpath}: no complete GPS velocity columns; velocity from the position spline")
-        return tg, pos_spl, [s.derivative() for s in pos_spl]
+        return tg, pos_spl, [s.derivative() for s in pos_spl], (tg, pos, None)
     vel = np.stack([tr[c][gps] for c in ("vx", "vy", "vz")], axis=1)
     for j, c in enumerate(("vx", "vy", "vz")):
         d = vel[:, j] - pos_spl[j].derivative()(tg)
@@ -268,7 +291,7 @@ def _gps_track(tr: dict, tpath: Path, notes: list[str]):
             raise FlightDataError(f"{tpath}: line {_line(rows[gps], k)}, column {c!r}: {vel[k, j]:.2f} m/s "
                                   f"disagrees with the position track ({vel[k, j] - d[k]:.2f} m/s) by more "
                                   f"than {VEL_OUTLIER_MPS} m/s")
-    return tg, pos_spl, [_spline(tg, vel[:, j]) for j in range(3)]
+    return tg, pos_spl, [_spline(tg, vel[:, j]) for j in range(3)], (tg, pos, vel)
 
 
 def _sonde_and_meta(log: DropLog, path: Path | None, z_track: np.ndarray, notes: list[str]):
@@ -323,6 +346,15 @@ def _telemetry(tr: dict, grid: np.ndarray, tpath: Path, notes: list[str]) -> np.
                            0.0, 1.0)
     notes.append(f"{tpath}: no riser telemetry; riser lengths from the commands and the nominal PMA model")
     return None
+
+
+def payload_arm_u(euler: np.ndarray, rates_b: np.ndarray, z_pl: float) -> tuple[np.ndarray, np.ndarray]:
+    """Where the container sits from the confluence point and how fast it swings about it, ENU: (R_ub r_pl (m),
+    R_ub (omega_b x r_pl) (m/s)), each (n, 3), from the attitude ``euler`` (roll, pitch, yaw; rad), the body
+    rates (rad/s) and r_pl = (0, 0, z_pl) in {b} (m). Kinematics only: no model coefficient enters."""
+    r = r_ub_batch(euler_to_quat(euler[:, 0], euler[:, 1], euler[:, 2]).T)
+    arm = np.stack([rates_b[:, 1] * z_pl, -rates_b[:, 0] * z_pl, np.zeros(len(rates_b))], axis=1)
+    return r[:, :, 2] * z_pl, np.einsum("nij,nj->ni", r, arm)
 
 
 def highpass(e: np.ndarray, window_s: float = HIGHPASS_S) -> np.ndarray:

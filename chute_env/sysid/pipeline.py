@@ -24,6 +24,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +33,7 @@ import numpy as np
 from scipy import stats
 
 from chute_env.effects import EFFECTS, load_effect_module
+from chute_env.sysid import filter_error as fe
 from chute_env.sysid import fit as fitmod
 from chute_env.sysid.candidates import library_candidates
 from chute_env.sysid.compatibility import estimate_gps_latency, estimate_imu_offset
@@ -136,7 +138,7 @@ def two_step_baseline(data: Dataset, prior: dict) -> tuple[Structure, list[dict]
     unc = [i for i, f in enumerate(data.flights) if not f.controlled]
     steps = []
     s = Structure.base(prior, free=("k_cd0", "k_cda"))
-    step1 = Dataset([data.flights[i] for i in unc], scales=data.scales) if unc else data
+    step1 = Dataset([data.flights[i] for i in unc], scales=data.scales, noise=data.noise) if unc else data
     r0 = fitmod.fit(step1, s)
     scales = residual_scales(data.residual_sets([r0.structure])[0])
     data.scales = step1.scales = scales
@@ -367,13 +369,42 @@ class SysidResult:
     before: Structure
     after: Structure
     split: Split
+    wind: dict = dataclasses.field(default_factory=dict)  # filter-error: {drop: smoothed wind columns}
 
     def __getitem__(self, key: str):
         return self.report[key]
 
 
-def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progress=None) -> SysidResult:
-    """The whole pipeline on drop-log folders (see the module docstring)."""
+METHODS = ("output-error", "filter-error")
+
+
+def _estimate_noise(sp: Split, structure: Structure, start=None):
+    """The filter's noise of maximum innovation likelihood on the fitting drops' residuals of ``structure``, set
+    on both halves of the split (one campaign, one day's air)."""
+    rows = sp.fit.residual_sets([structure])[0]
+    tau = fe.response_times(sp.fit.flights[0], structure.effects())
+    sp.fit.noise = sp.heldout.noise = fe.fit_noise(rows, tau, start)
+    return sp.fit.noise
+
+
+def _smoothed_winds(sp: Split, structure: Structure) -> dict:
+    """The filter-error method's product: the smoothed wind of every drop under ``structure``."""
+    out = {}
+    for data in (sp.fit, sp.heldout):
+        for f, row in zip(data.flights, data.residual_sets([structure])[0], strict=True):
+            out[f.name] = fe.smoothed_wind(f, row, data.noise)
+    return out
+
+
+def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progress=None,
+              method: str = "output-error") -> SysidResult:
+    """The whole pipeline on drop-log folders (see the module docstring). ``method``: ``output-error`` or
+    ``filter-error`` (:mod:`chute_env.sysid.filter_error`: the translational channels through the gust filter;
+    its noise estimated on the prior's residuals, again on the baseline's, and once more before the final fit).
+    Long because it is the pipeline's one sequence, read top to bottom (load, clocks, split, noise, baseline,
+    attribution, refit, report), each step a call, ending in the report's keys (a public contract) in one place."""
+    if method not in METHODS:
+        raise ValueError(f"sysid: method {method!r}; allowed {', '.join(METHODS)}")
     say = progress or (lambda msg: None)
     for m in effect_modules:
         load_effect_module(m)
@@ -389,13 +420,21 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     say(f"{len(flights)} drops: fitting on {sp.fit_names}, held out {sp.heldout_names}"
         + (" (held-out time)" if sp.by_time else ""))
     prior = {k: getattr(flights[0].system.aero, k) for k in ("k_cd0", "k_cda", "k_cm")}
+    if method == "filter-error":
+        noise = _estimate_noise(sp, Structure.base(prior))
+        say(f"filter noise on the prior's residuals {noise.to_json()}")
     baseline, steps, scales = two_step_baseline(sp.fit, prior)
     sp.heldout.scales = scales
     say(f"baseline {baseline.terms[0].values}")
+    if method == "filter-error":
+        noise = _estimate_noise(sp, baseline, sp.fit.noise)
+        say(f"filter noise on the baseline's residuals {noise.to_json()}")
     base_rows = sp.fit.residual_sets([baseline])[0]
     eq = [equation_errors(f, _sp_vector(f, baseline)) for f in sp.fit.flights]
     cands = library_candidates(sp.fit.flights, base_rows, eq, seed=seed, names=candidates)
     current, rounds, free_of = _forward_selection(sp, baseline, cands, prior, say)
+    if method == "filter-error" and current is not baseline:
+        _estimate_noise(sp, current, sp.fit.noise)
     result = fitmod.fit(sp.fit, with_free(current, free_of))
     final = result.structure
     se_jack = fitmod.jackknife_se(sp.fit, final)
@@ -408,7 +447,10 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         remaining.append(f"sparse regression explains {sparse['heldout_r2']:.0%} of the held-out vz residual: "
                          f"{sparse['terms']}")
     effects, base_ci = _with_intervals(result)
+    wind = _smoothed_winds(sp, final) if sp.fit.noise is not None else {}
     return SysidResult({
+        "method": method,
+        "noise_model": None if sp.fit.noise is None else sp.fit.noise.to_json(),
         "drops": {"fit": sp.fit_names, "heldout": sp.heldout_names, "heldout_by_time": sp.by_time},
         "loader_notes": {f.name: f.notes for f in flights},
         "imu_time_offset_s": {f.name: f.imu_offset_s for f in flights},
@@ -428,4 +470,4 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "thresholds": {"err_min": ERR_MIN, "err_total_claim": ERR_TOTAL_CLAIM, "err_total_min": ERR_TOTAL_MIN,
                        "f_p": F_P, "max_effects": MAX_EFFECTS,
                        "xcorr_bands": XCORR_FACTOR, "peak_prominence": PEAK_PROMINENCE, "sparse_r2": SPARSE_R2},
-    }, before=baseline, after=final, split=sp)
+    }, before=baseline, after=final, split=sp, wind=wind)

@@ -187,7 +187,8 @@ REPORT_FOLDER = {"marker": "report.json", "what": "a sysid report folder"}  # ho
 
 
 def write_report(result, out: Path, *, plots: bool = True, rrd: bool = True) -> dict:
-    """Write report.json, report.md, residuals.png and sysid.rrd into ``out``; returns the public report."""
+    """Write report.json, report.md, residuals.png, sysid.rrd and (filter error) wind_estimate/DROP.csv into
+    ``out``; returns the public report."""
     out = check_output_folder(out, **REPORT_FOLDER)
     rep = public(result)
     sets = replay_sets(result) if plots or rrd else []
@@ -198,4 +199,18 @@ def write_report(result, out: Path, *, plots: bool = True, rrd: bool = True) -> 
             plot(sets[1], tmp / "residuals.png")
         if rrd:
             rerun_overlay(sets, tmp / "sysid.rrd")
+        if result.wind:
+            (tmp / "wind_estimate").mkdir()
+        for name, cols in result.wind.items():
+            write_file(tmp / "wind_estimate" / f"{name}.csv", wind_csv(cols))
     return rep
+
+
+WIND_COLUMNS = ("t", "z", "wx", "wy", "w_up", "sd_wx", "sd_wy", "sd_w_up")
+
+
+def wind_csv(cols: dict) -> str:
+    """The filter-error method's smoothed wind of one drop (:func:`chute_env.sysid.filter_error.smoothed_wind`)
+    as CSV: t (s), z (m MSL), wx, wy, w_up and their standard deviations (m/s, ENU)."""
+    rows = np.stack([cols[c] for c in WIND_COLUMNS], axis=1)
+    return ",".join(WIND_COLUMNS) + "\n" + "".join(",".join(f"{v:.4f}" for v in r) + "\n" for r in rows)

@@ -46,7 +46,8 @@ from chute_env.actuators import ACTION_PRESSURE
 from chute_env.aerodynamics import yaw_asymmetry_coefficient
 from chute_env.atmosphere import ATMOSPHERE_MODELS, air_density
 from chute_env.kernel import SystemVector
-from chute_env.sysid.flight import GRID_DT, Flight, highpass
+from chute_env.sysid.filter_error import LEFT_OUT_CHANNELS
+from chute_env.sysid.flight import GRID_DT, Flight, highpass, payload_arm_u
 
 if TYPE_CHECKING:  # annotations only: replay imports this module's helpers, not the other way round
     from chute_env.sysid.replay import ReplayOutput
@@ -101,27 +102,68 @@ def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, 
     if not out.valid:
         res = {k: np.full(n, 1e3 * scale_of(k)) for k in res}
     res["_wind_correction"] = c
+    # The translational errors of the raw fixes, for the filter-error method (chute_env.sysid.filter_error), at
+    # the confluence point, not the container: the container's pendulum swing about it, which gusts re-excite and
+    # the replay cannot follow, is removed by kinematics (the IMU's attitude and rates for the fixes, the
+    # replay's own for the replay). "_dw": what the replay's velocity would gain at the measured altitude and
+    # heading: the sonde wind there minus that at the replay's altitude (the shear seen through the altitude
+    # error), and the glide turned (below); the filter removes it, lagged by the response time.
+    pos_fix, vel_fix = flight.gps_fixes_on_grid()
+    if np.isfinite(flight.rates_b).all():
+        arm_p, arm_v = payload_arm_u(flight.euler, flight.rates_b, flight.z_payload_m)
+        pos_fix, vel_fix = pos_fix - arm_p, vel_fix - arm_v
+        arm_p, arm_v = payload_arm_u(out.euler, out.rates_b, flight.z_payload_m)
+        rep_p, rep_v = out.pos_u - arm_p, out.vel_u - arm_v
+    else:
+        rep_p, rep_v = out.pos_u, out.vel_u
+    # The replay's horizontal velocity through the air, turned from its heading to the measured one: a canopy glides
+    # along its heading, and after a few turns in turbulence the replay's heading is off by tens of degrees, so its
+    # glide points elsewhere; kinematics, like the shear above, not a gust (without it, single excite drops fitted
+    # k_CD0 40 % high on a development campaign).
+    w_rep = flight.sonde(rep_p[:, 2])[:, :2]
+    air = rep_v[:, :2] - w_rep
+    dpsi = out.euler[:, 2] - flight.euler[:, 2]  # yaw is clockwise (NED), the turn in ENU counter-clockwise
+    c, s_ = np.cos(dpsi), np.sin(dpsi)
+    turned = np.stack([c * air[:, 0] - s_ * air[:, 1], s_ * air[:, 0] + c * air[:, 1]], axis=1)
+    res["_dw"] = np.zeros((n, 3))
+    res["_dw"][:, :2] = flight.sonde(pos_fix[:, 2])[:, :2] - w_rep + np.where(live[:, None], turned - air, 0.0)
+    # positions stay after the replay lands (as above: landing early is an error the cost must see)
+    res["_e_pos"] = pos_fix - rep_p if out.valid else np.full((n, 3), 5e3)
+    res["_e_vel"] = np.where(live[:, None], vel_fix - rep_v, np.nan) if out.valid else np.full((n, 3), 1e2)
+    res["_live"] = live
+    res["_h_agl"] = flight.pos_u[:, 2] - flight.z_ground_msl  # where the gusts' scales are taken (MIL-F-8785C)
+    res["_speed"] = np.abs(flight.vel_u[:, 2])
     return res
 
 
 def scale_of(channel: str, scales: dict | None = None) -> float:
+    if channel.startswith("nu_"):  # the filter's whitened innovations: unit variance by construction
+        return 1.0
     if scales and channel in scales:
         return scales[channel]
     return SIGMA.get(channel, SIGMA["riser"])
 
 
+def cost_channels(res: dict) -> list[str]:
+    """The channels a cost sums: the filter's innovations in place of the translational output errors when the
+    row has them (:mod:`chute_env.sysid.filter_error`), else every output-error channel."""
+    names = [k for k in res if not k.startswith("_")]
+    if any(k.startswith("nu_") for k in names):
+        return [k for k in names if k not in LEFT_OUT_CHANNELS]
+    return names
+
+
 def normalized_parts(res: dict[str, np.ndarray], scales: dict | None = None) -> list[np.ndarray]:
-    """The cost's residual blocks: every channel over its scale, masked samples as 0 (fixed length)."""
-    return [np.nan_to_num(v / scale_of(k, scales), nan=0.0) for k, v in res.items() if not k.startswith("_")]
+    """The cost's residual blocks: every cost channel over its scale, masked samples as 0 (fixed length)."""
+    return [np.nan_to_num(res[k] / scale_of(k, scales), nan=0.0) for k in cost_channels(res)]
 
 
 def channel_costs(rows: list[dict], scales: dict | None = None) -> dict[str, float]:
-    """Sum of squared scaled residuals per channel over drops."""
+    """Sum of squared scaled residuals per cost channel over drops."""
     out: dict[str, float] = {}
     for r in rows:
-        for k, v in r.items():
-            if not k.startswith("_"):
-                out[k] = out.get(k, 0.0) + float(np.nansum((v / scale_of(k, scales)) ** 2))
+        for k in cost_channels(r):
+            out[k] = out.get(k, 0.0) + float(np.nansum((r[k] / scale_of(k, scales)) ** 2))
     return out
 
 
@@ -138,11 +180,16 @@ def residual_scales(rows: list[dict]) -> dict[str, float]:
 
 def metrics(res: dict[str, np.ndarray]) -> dict[str, float]:
     """From one drop's residual channels: position RMS (3-D, m), descent-rate RMS (m/s), heading RMS (deg),
-    touchdown miss (m, horizontal)."""
+    touchdown miss (m, horizontal), and with the filter's innovations their RMS (1 when the model and its noise
+    explain the drop; turbulence does not swamp it, because the filter carries the gusts)."""
     pos = np.sqrt(np.mean(res["x"] ** 2 + res["y"] ** 2 + res["z"] ** 2))
-    return {"position_rms_m": float(pos), "descent_rate_rms_mps": float(np.sqrt(np.nanmean(res["vz"] ** 2))),
-            "heading_rms_deg": float(np.degrees(np.sqrt(np.nanmean(res["_yaw"] ** 2)))),
-            "touchdown_miss_m": float(math.hypot(res["x"][-1], res["y"][-1]))}
+    out = {"position_rms_m": float(pos), "descent_rate_rms_mps": float(np.sqrt(np.nanmean(res["vz"] ** 2))),
+           "heading_rms_deg": float(np.degrees(np.sqrt(np.nanmean(res["_yaw"] ** 2)))),
+           "touchdown_miss_m": float(math.hypot(res["x"][-1], res["y"][-1]))}
+    nu = [v[v != 0.0] for k, v in res.items() if k.startswith("nu_")]
+    if nu:
+        out["innovation_rms"] = float(np.sqrt(np.mean(np.concatenate(nu) ** 2)))
+    return out
 
 
 def mean_metrics(items: list[dict]) -> dict[str, float]:
