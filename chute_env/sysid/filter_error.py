@@ -4,7 +4,8 @@ Output error assumes the only randomness is sensor noise. In turbulence that is 
 air, so a gust moves the container by its integral, and the position residual of a replay is mostly gust drift,
 coloured over tens of seconds, that no parameter should be bent to explain (Maine & Iliff, NASA RP-1168, ch. 7;
 Jategaonkar, Flight Vehicle System Identification, ch. 5). The filter-error method models that process noise
-and scores the parameters by the likelihood of the filter's innovations.
+and scores the parameters by the likelihood of the filter's innovations (here the vertical axis':
+``LIKELIHOOD_AXES``).
 
 Error model. The replay (turbulence-free, sonde wind) is the nominal trajectory; the measured-minus-replay error of
 the container's position and velocity along each ENU axis is the state of a linear filter, five states per axis:
