@@ -190,6 +190,7 @@ def test_sysid_names_an_undeclared_yaw_bias_and_cuts_the_heading_error(yaw_bias_
     assert "rigging_yaw_bias" in (tmp_path / "report" / "report.md").read_text()
 
 
+@pytest.mark.slow  # about 1.5 minutes: the default tier stays under 10
 def test_filter_error_sysid_names_the_yaw_bias_and_writes_the_wind_it_met(yaw_bias_campaign, tmp_path, capsys):
     """`--method filter-error` on three drops of the campaign: the bias named from the yaw channel, k_CD0 of the
     effect-free drag within 2.5 % (two fitting drops: no jackknife, and the asymptotic interval missed the truth
