@@ -145,7 +145,7 @@ def test_smoothed_wind_of_a_drop_corrects_the_sonde(tmp_path):
     truth = json.loads((log / "truth.json").read_text())["true_mean_wind"]
     f = load_flight(log)
     data = Dataset([f])
-    row = data.residual_sets([Structure.base({})])[0][0]
+    row = data.residual_sets([Structure.base({})], errors=True)[0][0]
     tau = fe.response_times(f, Structure.base({}).effects())
     assert 0.2 < tau[1] < 2.0 and 0.2 < tau[0] < 10.0
     est = fe.smoothed_wind(f, row, fe.fit_noise([row], tau))
@@ -162,7 +162,7 @@ def test_smoothed_vertical_air_follows_a_thermal(tmp_path):
     thermal = parse_effect("vertical_air:w_peak_mps=2.0,radius_m=600")
     write_synthetic_drop(tmp_path / "d", sc, make_controller("none"), "none", 33, effects=[thermal])
     f = load_flight(tmp_path / "d")
-    row = Dataset([f]).residual_sets([Structure.base({})])[0][0]
+    row = Dataset([f]).residual_sets([Structure.base({})], errors=True)[0][0]
     est = fe.smoothed_wind(f, row, fe.fit_noise([row], fe.response_times(f, Structure.base({}).effects())))
     n = len(est["t"])
     r2 = np.sum(f.pos_u[:n, :2] ** 2, axis=1)

@@ -61,14 +61,18 @@ import dataclasses
 import functools
 import math
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
 from scipy import linalg, optimize, signal
 
-from chute_env.sysid.flight import GRID_DT, Flight
+from chute_env.sysid.flight import GRID_DT, Flight, payload_arm_u
 from chute_env.turbulence import dryden_scales
 from chute_env.wind import WindProfile
+
+if TYPE_CHECKING:  # annotations only: replay imports residuals, which imports this module
+    from chute_env.sysid.replay import ReplayOutput
 
 AXES = ("x", "y", "z")
 NS = 5
@@ -263,9 +267,45 @@ def _filter(y, f, q, phi_c, q_c, r, p0, keep: bool):
     return w, nll, s_f, p_f, s_p, p_p
 
 
+def translational_errors(flight: Flight, out: ReplayOutput) -> dict[str, np.ndarray]:
+    """The filter's inputs for one replay of ``flight``, as private residual-row entries: the raw fixes' position
+    and velocity errors (``_e_pos``, ``_e_vel``, (n, 3) each) at the confluence point, not the container: the
+    container's pendulum swing about it, which gusts re-excite and the replay cannot follow, is removed by
+    kinematics (the IMU's attitude and rates for the fixes, the replay's own for the replay); ``_dw``, what the
+    replay's velocity would gain at the measured altitude and heading (removed in :func:`axis_errors`, lagged by
+    the response time); ``_live`` (the replay still flying), and where the gusts' scales are taken, ``_h_agl``
+    and ``_speed``. Positions stay after the replay lands, as in the output-error channels: landing early is an
+    error the cost must see."""
+    n = len(flight.t)
+    live = np.arange(n) < out.n_flying
+    pos_fix, vel_fix = flight.gps_fixes_on_grid()
+    if np.isfinite(flight.rates_b).all():
+        arm_p, arm_v = payload_arm_u(flight.euler, flight.rates_b, flight.z_payload_m)
+        pos_fix, vel_fix = pos_fix - arm_p, vel_fix - arm_v
+        arm_p, arm_v = payload_arm_u(out.euler, out.rates_b, flight.z_payload_m)
+        rep_p, rep_v = out.pos_u - arm_p, out.vel_u - arm_v
+    else:
+        rep_p, rep_v = out.pos_u, out.vel_u
+    # The shear seen through the altitude error: the sonde wind at the measured altitude minus that at the
+    # replay's. And the replay's horizontal velocity through the air, turned from its heading to the measured one:
+    # a canopy glides along its heading, and after a few turns in turbulence the replay's heading is off by tens
+    # of degrees, so its glide points elsewhere; kinematics, not a gust.
+    w_rep = flight.sonde(rep_p[:, 2])[:, :2]
+    air = rep_v[:, :2] - w_rep
+    dpsi = out.euler[:, 2] - flight.euler[:, 2]  # yaw is clockwise (NED), the turn in ENU counter-clockwise
+    c, s = np.cos(dpsi), np.sin(dpsi)
+    turned = np.stack([c * air[:, 0] - s * air[:, 1], s * air[:, 0] + c * air[:, 1]], axis=1)
+    dw = np.zeros((n, 3))
+    dw[:, :2] = flight.sonde(pos_fix[:, 2])[:, :2] - w_rep + np.where(live[:, None], turned - air, 0.0)
+    return {"_e_pos": pos_fix - rep_p if out.valid else np.full((n, 3), 5e3),
+            "_e_vel": np.where(live[:, None], vel_fix - rep_v, np.nan) if out.valid else np.full((n, 3), 1e2),
+            "_dw": dw, "_live": live, "_h_agl": flight.pos_u[:, 2] - flight.z_ground_msl,
+            "_speed": np.abs(flight.vel_u[:, 2])}
+
+
 def axis_errors(row: dict, k: int, tau_s: float) -> np.ndarray:
     """(n, 2) measured-minus-replay position and velocity error along axis k of a residual row (at the
-    confluence point: :func:`chute_env.sysid.residuals.channels`), less the shear seen through the altitude
+    confluence point: :func:`translational_errors`), less the shear seen through the altitude
     error: the replay meets the sonde wind at its own altitude, and the wind difference ``_dw`` to the measured
     altitude reaches the velocity through the response time ``tau_s`` (first order, exact for the step) and the
     position as its integral. What remains is gust and sonde error, the filter's states; without the lag, the
@@ -319,10 +359,10 @@ def innovations(row: dict, noise: NoiseModel) -> dict[str, np.ndarray]:
     return out
 
 
-def _group_nll(rows: list[dict], axes: tuple[int, ...], spec, logv: np.ndarray, tau_s: float) -> float:
+def _group_nll(inputs: list[tuple], spec, logv: np.ndarray, tau_s: float) -> float:
+    """Negative log likelihood of an axis group's (row, axis, measurements) ``inputs`` at the log noise ``logv``."""
     a = AxisNoise(tau_s=tau_s, **{name: math.exp(v) for (name, *_), v in zip(spec, logv, strict=True)})
-    return sum(_filter(_errors_to_horizon(r, k, horizon(r), tau_s), *row_model(r, k, a), False)[1]
-               for r in rows for k in axes)
+    return sum(_filter(y, *row_model(r, k, a), False)[1] for r, k, y in inputs)
 
 
 def fit_noise(rows: list[dict], tau_s: tuple[float, float], start: NoiseModel | None = None) -> NoiseModel:
@@ -336,7 +376,9 @@ def fit_noise(rows: list[dict], tau_s: tuple[float, float], start: NoiseModel | 
                                 ((2,), VERTICAL, start and start.vertical, tau_s[1])):
         x0 = np.log([getattr(a0, name) if a0 else s0 for name, s0, *_ in spec])
         bounds = [(math.log(lo), math.log(hi)) for _, _, lo, hi in spec]
-        sol = optimize.minimize(lambda v, axes=axes, spec=spec, tau=tau: _group_nll(rows, axes, spec, v, tau), x0,
+        # the measurements do not depend on the noise: taken once, not at every step of the search
+        inputs = [(r, k, _errors_to_horizon(r, k, horizon(r), tau)) for r in rows for k in axes]
+        sol = optimize.minimize(lambda v, inputs=inputs, spec=spec, tau=tau: _group_nll(inputs, spec, v, tau), x0,
                                 method="L-BFGS-B", bounds=bounds)
         groups.append(AxisNoise(tau_s=tau, **{name: float(math.exp(v))
                                               for (name, *_), v in zip(spec, sol.x, strict=True)}))

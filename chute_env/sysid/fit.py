@@ -15,7 +15,7 @@ import numpy as np
 from scipy import optimize
 
 from chute_env.effects import Effect
-from chute_env.sysid.filter_error import NoiseModel, innovations
+from chute_env.sysid.filter_error import NoiseModel, innovations, translational_errors
 from chute_env.sysid.flight import Flight
 from chute_env.sysid.replay import AERO, replay
 from chute_env.sysid.residuals import channels, normalized_parts, wind_basis
@@ -85,8 +85,10 @@ class Dataset:
     def __post_init__(self):
         self.bases = [wind_basis(f) for f in self.flights]
 
-    def residual_sets(self, structures: list[Structure]) -> list[list[dict]]:
-        """Residual channels of every flight for every structure, from one batched replay."""
+    def residual_sets(self, structures: list[Structure], *, errors: bool = False) -> list[list[dict]]:
+        """Residual channels of every flight for every structure, from one batched replay; with the filter's noise
+        (or ``errors``) also the filter's inputs (:func:`~chute_env.sysid.filter_error.translational_errors`), and
+        with the noise its innovations. Output error computes neither."""
         jobs = [(i, s.effects()) for s in structures for i in range(len(self.flights))]
         outs = replay(self.flights, jobs)
         res, k = [], 0
@@ -94,6 +96,8 @@ class Dataset:
             row = []
             for i, f in enumerate(self.flights):
                 r = channels(f, outs[k], self.bases[i])
+                if self.noise is not None or errors:
+                    r |= translational_errors(f, outs[k])
                 if self.noise is not None:
                     r |= innovations(r, self.noise)
                 row.append(r)

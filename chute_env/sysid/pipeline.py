@@ -381,7 +381,7 @@ METHODS = ("output-error", "filter-error")
 def _estimate_noise(sp: Split, structure: Structure, start=None):
     """The filter's noise of maximum innovation likelihood on the fitting drops' residuals of ``structure``, set
     on both halves of the split (one campaign, one day's air)."""
-    rows = sp.fit.residual_sets([structure])[0]
+    rows = sp.fit.residual_sets([structure], errors=True)[0]
     tau = fe.response_times(sp.fit.flights[0], structure.effects())
     sp.fit.noise = sp.heldout.noise = fe.fit_noise(rows, tau, start)
     return sp.fit.noise

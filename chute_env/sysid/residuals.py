@@ -47,7 +47,7 @@ from chute_env.aerodynamics import yaw_asymmetry_coefficient
 from chute_env.atmosphere import ATMOSPHERE_MODELS, air_density
 from chute_env.kernel import SystemVector
 from chute_env.sysid.filter_error import LEFT_OUT_CHANNELS
-from chute_env.sysid.flight import GRID_DT, Flight, highpass, payload_arm_u
+from chute_env.sysid.flight import GRID_DT, Flight, highpass
 
 if TYPE_CHECKING:  # annotations only: replay imports this module's helpers, not the other way round
     from chute_env.sysid.replay import ReplayOutput
@@ -102,37 +102,6 @@ def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, 
     if not out.valid:
         res = {k: np.full(n, 1e3 * scale_of(k)) for k in res}
     res["_wind_correction"] = c
-    # The translational errors of the raw fixes, for the filter-error method (chute_env.sysid.filter_error), at
-    # the confluence point, not the container: the container's pendulum swing about it, which gusts re-excite and
-    # the replay cannot follow, is removed by kinematics (the IMU's attitude and rates for the fixes, the
-    # replay's own for the replay). "_dw": what the replay's velocity would gain at the measured altitude and
-    # heading: the sonde wind there minus that at the replay's altitude (the shear seen through the altitude
-    # error), and the glide turned (below); the filter removes it, lagged by the response time.
-    pos_fix, vel_fix = flight.gps_fixes_on_grid()
-    if np.isfinite(flight.rates_b).all():
-        arm_p, arm_v = payload_arm_u(flight.euler, flight.rates_b, flight.z_payload_m)
-        pos_fix, vel_fix = pos_fix - arm_p, vel_fix - arm_v
-        arm_p, arm_v = payload_arm_u(out.euler, out.rates_b, flight.z_payload_m)
-        rep_p, rep_v = out.pos_u - arm_p, out.vel_u - arm_v
-    else:
-        rep_p, rep_v = out.pos_u, out.vel_u
-    # The replay's horizontal velocity through the air, turned from its heading to the measured one: a canopy glides
-    # along its heading, and after a few turns in turbulence the replay's heading is off by tens of degrees, so its
-    # glide points elsewhere; kinematics, like the shear above, not a gust (without it, single excite drops fitted
-    # k_CD0 40 % high on a development campaign).
-    w_rep = flight.sonde(rep_p[:, 2])[:, :2]
-    air = rep_v[:, :2] - w_rep
-    dpsi = out.euler[:, 2] - flight.euler[:, 2]  # yaw is clockwise (NED), the turn in ENU counter-clockwise
-    c, s_ = np.cos(dpsi), np.sin(dpsi)
-    turned = np.stack([c * air[:, 0] - s_ * air[:, 1], s_ * air[:, 0] + c * air[:, 1]], axis=1)
-    res["_dw"] = np.zeros((n, 3))
-    res["_dw"][:, :2] = flight.sonde(pos_fix[:, 2])[:, :2] - w_rep + np.where(live[:, None], turned - air, 0.0)
-    # positions stay after the replay lands (as above: landing early is an error the cost must see)
-    res["_e_pos"] = pos_fix - rep_p if out.valid else np.full((n, 3), 5e3)
-    res["_e_vel"] = np.where(live[:, None], vel_fix - rep_v, np.nan) if out.valid else np.full((n, 3), 1e2)
-    res["_live"] = live
-    res["_h_agl"] = flight.pos_u[:, 2] - flight.z_ground_msl  # where the gusts' scales are taken (MIL-F-8785C)
-    res["_speed"] = np.abs(flight.vel_u[:, 2])
     return res
 
 
