@@ -28,6 +28,7 @@ import numpy as np
 import chute_env
 from chute_env.agents.base import Controller, register
 from chute_env.fileio import sha256_of  # noqa: F401  (re-exported: the checksum of manifests and pins)
+from chute_env.observation import N_OBS
 
 POLICIES_DIR = Path(chute_env.__file__).resolve().parent / "policies"
 SHIPPED_POLICY_DIR = POLICIES_DIR / "landing"
@@ -121,14 +122,23 @@ def _decision(path: Path, actual: str, *, trust: bool, pins: set[str]) -> str:
 
 @register
 class SB3Policy(Controller):
-    """A trained SB3 policy (PPO, A2C, DQN...) acting on the (optionally VecNormalize-normalised) observation."""
+    """A trained SB3 policy (PPO, A2C, DQN...) acting on the (optionally VecNormalize-normalised) observation.
+
+    ``policy`` names a policy shipped with chute-env (a folder of ``chute_env/policies``; default ``landing``);
+    ``path`` a policy folder or model file of one's own instead. A policy trained on a v1 env (manifest
+    ``wind_estimate: true``) runs the in-flight wind estimator itself on the v0 observations it is given
+    (:class:`chute_env.wind_estimator.WindObservation`, from the reset infos), so it flies the frozen v0 drops of the
+    benchmark as it would fly the v1 env.
+    """
 
     name = "sb3"
 
-    def __init__(self, path: str | Path | None = None, *, trust: bool = False, pinned_sha256: Iterable[str] = (),
-                 algo: str | None = None, vecnormalize: str | Path | None = None, deterministic: bool = True,
-                 observation_frame: str | None = None) -> None:
-        folder = SHIPPED_POLICY_DIR if path is None else Path(path)
+    def __init__(self, path: str | Path | None = None, *, policy: str | None = None, trust: bool = False,
+                 pinned_sha256: Iterable[str] = (), algo: str | None = None, vecnormalize: str | Path | None = None,
+                 deterministic: bool = True, observation_frame: str | None = None) -> None:
+        if path is not None and policy is not None:
+            raise ValueError("sb3 controller: give either path (a policy of one's own) or policy (a shipped one)")
+        folder = Path(path) if path is not None else shipped_policy_dir(policy or SHIPPED_POLICY_DIR.name)
         if not folder.exists():
             raise FileNotFoundError(f"sb3 policy {folder}: no such file or folder")
         meta = _manifest_metadata((folder if folder.is_dir() else folder.parent) / "manifest.json")
@@ -149,6 +159,8 @@ class SB3Policy(Controller):
             vn = pickle.loads(vn_bytes)  # verified or trusted above
             self.obs_rms, self.clip_obs, self.epsilon = vn.obs_rms, vn.clip_obs, vn.epsilon
         self.deterministic = deterministic
+        self.wind_estimate = bool(meta.get("wind_estimate", False))
+        self._wind = None  # the drops' wind estimator (reset), for a wind_estimate policy given v0 rows
         self.frame = observation_frame or meta.get("observation_frame", "enu")
         if self.frame not in ("enu", "heading"):
             raise ValueError(f"observation_frame {str(self.frame)[:40]!r}: allowed 'enu', 'heading'")
@@ -156,9 +168,20 @@ class SB3Policy(Controller):
     def reset(self, seed=None, infos=None):
         super().reset(seed)
         self._state, self._start = None, True  # recurrent policies start each episode from a zero state
+        self._wind = None
+        if self.wind_estimate:
+            from chute_env.wind_estimator import WindObservation
+
+            if not infos:
+                raise ValueError("sb3 policy with wind_estimate: reset(infos=...) must give the drops' reset infos")
+            self._wind = WindObservation.from_infos(infos)
 
     def act_batch(self, obs):
         o = np.asarray(obs, dtype=np.float32)
+        if self.wind_estimate and o.shape[-1] == N_OBS:  # v0 rows: estimate here, as the v1 env does
+            if self._wind is None:
+                raise ValueError("sb3 policy with wind_estimate: call reset(seed, infos) before acting on v0 rows")
+            o = self._wind.start(np.arange(len(o)), o) if self._start else self._wind.advance(o)
         if self.frame == "heading":
             from chute_env.observation import heading_frame
 
@@ -183,4 +206,16 @@ def _manifest_metadata(path: Path) -> dict:
         raise ValueError(f"{path}: not a readable JSON manifest") from None
     if not isinstance(data, dict):
         raise ValueError(f"{path}: a manifest is a JSON object")
-    return {k: data[k] for k in ("algo", "observation_frame") if k in data}
+    return {k: data[k] for k in ("algo", "observation_frame", "wind_estimate") if k in data}
+
+
+def shipped_policy_names() -> list[str]:
+    """The policies shipped inside the installed package (folders of chute_env/policies with a manifest)."""
+    return sorted(m.parent.name for m in POLICIES_DIR.glob("*/manifest.json"))
+
+
+def shipped_policy_dir(name: str) -> Path:
+    """The folder of the shipped policy ``name``; an unknown name is an error listing the shipped ones."""
+    if name not in shipped_policy_names():
+        raise ValueError(f"sb3 policy {str(name)[:60]!r}: not a shipped policy; shipped {shipped_policy_names()}")
+    return POLICIES_DIR / name

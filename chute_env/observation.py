@@ -42,15 +42,32 @@ OBSERVATION_FIELDS = (
     ("forecast_drift_x", "m", "ENU", -50000.0, 50000.0, "forecast drift from here to the ground, east"),
     ("forecast_drift_y", "m", "ENU", -50000.0, 50000.0, "forecast drift from here to the ground, north"),
 )
-OBS_INDEX = {f[0]: i for i, f in enumerate(OBSERVATION_FIELDS)}
+# Appended when the scenario's ``observation.wind_estimate`` is on (the v1 envs): the in-flight wind estimator's
+# outputs (chute_env.wind_estimator.WindObservation), computed from the observations above and nothing else.
+ESTIMATE_FIELDS = (
+    ("wind_error_x", "m/s", "ENU", -100.0, 100.0, "estimated forecast error at the current altitude, east"),
+    ("wind_error_y", "m/s", "ENU", -100.0, 100.0, "estimated forecast error at the current altitude, north"),
+    ("wind_error_std", "m/s", "-", 0.0, 100.0, "standard deviation of that estimate, per axis"),
+    ("estimated_drift_x", "m", "ENU", -50000.0, 50000.0, "forecast drift plus the estimated error's drift, east"),
+    ("estimated_drift_y", "m", "ENU", -50000.0, 50000.0, "forecast drift plus the estimated error's drift, north"),
+    ("estimated_drift_std", "m", "-", 0.0, 50000.0, "standard deviation of the estimated drift, per axis"),
+)
+OBS_INDEX = {f[0]: i for i, f in enumerate(OBSERVATION_FIELDS + ESTIMATE_FIELDS)}
 OBS_LOW = np.array([f[3] for f in OBSERVATION_FIELDS], dtype=np.float32)
 OBS_HIGH = np.array([f[4] for f in OBSERVATION_FIELDS], dtype=np.float32)
 N_OBS = len(OBSERVATION_FIELDS)
+N_ESTIMATE = len(ESTIMATE_FIELDS)
 # Typical magnitudes of the fields (km for distances, 10 m/s for velocities and winds, 1 for angles, rates and
 # lengths): obs / OBS_UNIT_SCALE is of order one, for learners without a running normalization (the RLlib backend).
 OBS_UNIT_SCALE = np.array([1000.0, 1000.0, 1000.0, 10.0, 10.0, 10.0] + [1.0] * 11 + [10.0, 10.0, 1000.0, 1000.0],
                           dtype=np.float32)
 FORECAST_SPACING_M = 10.0
+
+
+def observation_bounds(wind_estimate: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of the observation Box: the base fields, plus :data:`ESTIMATE_FIELDS` with ``wind_estimate``."""
+    fields = OBSERVATION_FIELDS + (ESTIMATE_FIELDS if wind_estimate else ())
+    return (np.array([f[3] for f in fields], dtype=np.float32), np.array([f[4] for f in fields], dtype=np.float32))
 
 
 class ForecastTables:
@@ -107,17 +124,19 @@ def observe(sim, forecasts: ForecastTables, target_xy: np.ndarray, payload=None,
 # Horizontal ENU vector pairs of the observation, turned into the heading frame by :func:`heading_frame`.
 _HORIZONTAL_PAIRS = (("dx", "dy"), ("vx", "vy"), ("forecast_wx", "forecast_wy"),
                      ("forecast_drift_x", "forecast_drift_y"))
+_ESTIMATE_PAIRS = (("wind_error_x", "wind_error_y"), ("estimated_drift_x", "estimated_drift_y"))
 
 
 def heading_frame(obs: np.ndarray) -> np.ndarray:
     """The observation with every horizontal ENU pair expressed along (forward, right) of the heading psi.
 
     forward = east sin psi + north cos psi, right = east cos psi - north sin psi, i.e. the body x_b/y_b axes of
-    a level canopy, in which the riser drives are fixed: a policy need not learn the rotation by yaw.
+    a level canopy, in which the riser drives are fixed: a policy need not learn the rotation by yaw. Rows with
+    the estimate fields have their pairs turned too.
     """
     o = np.array(obs, dtype=np.float32, copy=True)
     c, s = o[..., OBS_INDEX["cos_yaw"]], o[..., OBS_INDEX["sin_yaw"]]
-    for ex, ny in _HORIZONTAL_PAIRS:
+    for ex, ny in _HORIZONTAL_PAIRS + (_ESTIMATE_PAIRS if o.shape[-1] > N_OBS else ()):
         e, n = o[..., OBS_INDEX[ex]].copy(), o[..., OBS_INDEX[ny]].copy()
         o[..., OBS_INDEX[ex]] = e * s + n * c
         o[..., OBS_INDEX[ny]] = e * c - n * s

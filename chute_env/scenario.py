@@ -209,6 +209,8 @@ class ObservationConfig(_Frozen):
     attitude_noise_rad: float = Field(0.0, ge=0.0, le=0.5)
     rate_noise_radps: float = Field(0.0, ge=0.0, le=1.0)
     latency_steps: int = Field(0, ge=0, le=10, description="observations arrive this many decisions late")
+    wind_estimate: bool = Field(False, description="append the in-flight wind estimate (observation."
+                                "ESTIMATE_FIELDS) to every observation; on in the v1 environments")
 
 
 class RewardConfig(_Frozen):

@@ -29,9 +29,10 @@ import math
 import numpy as np
 
 from chute_env.actuators import riser_directions_b
-from chute_env.observation import OBS_INDEX
+from chute_env.observation import N_ESTIMATE, N_OBS, OBS_INDEX, observation_bounds
 
 MEASUREMENT_STD_MPS = 8.0  # sqrt R, chosen on development seeds (module docstring)
+_RISER_E = riser_directions_b(45.0)  # the risers' body directions, once: this runs at every decision
 
 
 def measured_wind_error(o: np.ndarray, drive_ratio_single: float = 0.26) -> np.ndarray:
@@ -42,9 +43,8 @@ def measured_wind_error(o: np.ndarray, drive_ratio_single: float = 0.26) -> np.n
     """
     vd = np.maximum(-o[:, OBS_INDEX["vz"]], 1.0)
     c, s = o[:, OBS_INDEX["cos_yaw"]], o[:, OBS_INDEX["sin_yaw"]]
-    e = riser_directions_b(45.0)
     lb = o[:, OBS_INDEX["l1"]:OBS_INDEX["l4"] + 1]
-    bx, by = -(lb @ e[:, 0]), -(lb @ e[:, 1])
+    bx, by = -(lb @ _RISER_E[:, 0]), -(lb @ _RISER_E[:, 1])
     drive = drive_ratio_single * vd[:, None] * np.stack([bx * s + by * c, bx * c - by * s], axis=1)
     v_h = o[:, [OBS_INDEX["vx"], OBS_INDEX["vy"]]]
     return v_h - drive - o[:, [OBS_INDEX["forecast_wx"], OBS_INDEX["forecast_wy"]]]
@@ -72,7 +72,8 @@ class WindEstimator:
                             ("correlation_m", correlation_m, 1e-6), ("measurement_std_mps", measurement_std_mps, 1e-6)):
             if not (math.isfinite(v) and v >= lo):
                 raise ValueError(f"WindEstimator {name} = {v!r}: must be finite and >= {lo:g}")
-        self.sb, self.sr, self.length, self.r = bias_std_mps, random_std_mps, correlation_m, measurement_std_mps**2
+        self.sb, self.sr = float(bias_std_mps), float(random_std_mps)
+        self.length, self.r = float(correlation_m), float(measurement_std_mps)**2
         self.n = 0
 
     @classmethod
@@ -86,33 +87,45 @@ class WindEstimator:
         self.n = n
         self.x = np.zeros((n, 2, 2))  # [drop, (b, r), axis]
         self.p = np.tile(np.diag([self.sb**2, self.sr**2]), (n, 1, 1))
-        self.h = None
+        self.h = np.full(n, np.nan)  # altitude of each drop's last update; NaN: none yet
 
-    def update(self, obs: np.ndarray, z: np.ndarray | None = None) -> None:
-        """One decision's observations (N, N_OBS): descend to their altitude, then fuse the wind error met there
-        (``z``, default :func:`measured_wind_error` of the observations)."""
+    def restart(self, rows) -> None:
+        """Start the drops ``rows`` afresh (new episodes in a batch whose other drops fly on)."""
+        self.x[rows] = 0.0
+        self.p[rows] = np.diag([self.sb**2, self.sr**2])
+        self.h[rows] = np.nan
+
+    def update(self, obs: np.ndarray, z: np.ndarray | None = None, rows=None) -> None:
+        """One decision's observations (N, N_OBS) of every drop, or of the drops ``rows`` only: descend to their
+        altitude, then fuse the wind error met there (``z``, default :func:`measured_wind_error` of the
+        observations)."""
         o = np.asarray(obs, dtype=float)
-        if o.shape[0] != self.n:
-            raise ValueError(f"WindEstimator.update: {o.shape[0]} observations for {self.n} drops (reset(n) first)")
+        rows = np.arange(self.n) if rows is None else np.asarray(rows, dtype=int)
+        if o.shape[0] != len(rows):
+            raise ValueError(f"WindEstimator.update: {o.shape[0]} observations for {len(rows)} drops (reset(n) first)")
+        x, p = self.x[rows], self.p[rows]
         h = o[:, OBS_INDEX["h_agl"]]
-        if self.h is not None:
-            a = np.exp(-np.maximum(self.h - h, 0.0) / self.length)
-            self.x[:, 1, :] *= a[:, None]
-            self.p[:, 0, 1] *= a
-            self.p[:, 1, 0] *= a
-            self.p[:, 1, 1] = a * a * self.p[:, 1, 1] + self.sr**2 * (1.0 - a * a)
-        self.h = h.copy()
+        prev = self.h[rows]
+        a = np.where(np.isnan(prev), 1.0, np.exp(-np.maximum(np.nan_to_num(prev) - h, 0.0) / self.length))
+        x[:, 1, :] *= a[:, None]
+        p[:, 0, 1] *= a
+        p[:, 1, 0] *= a
+        p[:, 1, 1] = a * a * p[:, 1, 1] + self.sr**2 * (1.0 - a * a)
+        self.h[rows] = h
         z = measured_wind_error(o) if z is None else np.asarray(z, dtype=float)
-        hp = self.p.sum(axis=2)  # P H^T with H = [1, 1]: (N, 2)
+        hp = p.sum(axis=2)  # P H^T with H = [1, 1]: (N, 2)
         s = hp.sum(axis=1) + self.r
         k = hp / s[:, None]
-        innov = z - self.x.sum(axis=1)
-        self.x += k[:, :, None] * innov[:, None, :]
-        self.p -= k[:, :, None] * hp[:, None, :]
+        innov = z - x.sum(axis=1)
+        x += k[:, :, None] * innov[:, None, :]
+        p -= k[:, :, None] * hp[:, None, :]
+        self.x[rows], self.p[rows] = x, p
 
-    def error_now(self) -> tuple[np.ndarray, np.ndarray]:
-        """The forecast's estimated error at the present altitude (N, 2) (m/s) and its standard deviation (N,)."""
-        return self.x.sum(axis=1), np.sqrt(np.maximum(self.p.sum(axis=(1, 2)), 0.0))
+    def error_now(self, rows=None) -> tuple[np.ndarray, np.ndarray]:
+        """The forecast's estimated error at the present altitude (N, 2) (m/s) and its standard deviation (N,), of
+        every drop or of the drops ``rows``."""
+        x, p = (self.x, self.p) if rows is None else (self.x[rows], self.p[rows])
+        return x.sum(axis=1), np.sqrt(np.maximum(p.sum(axis=(1, 2)), 0.0))
 
     def error_below(self, h_agl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The estimated error at heights h_agl (N, M) at or below each drop (N, M, 2) and its std (N, M)."""
@@ -122,12 +135,59 @@ class WindEstimator:
                + self.sr**2 * (1.0 - a * a))
         return mean, np.sqrt(np.maximum(var, 0.0))
 
-    def drift_correction(self, descent_rate_mps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def drift_correction(self, descent_rate_mps: np.ndarray, rows=None) -> tuple[np.ndarray, np.ndarray]:
         """What the forecast error adds to the drift from here to the ground (N, 2) (m), at a constant descent rate
-        (N,) (m/s), and its standard deviation per axis (N,) (m)."""
+        (N,) (m/s), and its standard deviation per axis (N,) (m); of every drop or of the drops ``rows``."""
+        x, p, h = (self.x, self.p, self.h) if rows is None else (self.x[rows], self.p[rows], self.h[rows])
         v = np.maximum(np.asarray(descent_rate_mps, dtype=float), 0.1)
-        h = np.maximum(self.h, 0.0)
+        h = np.maximum(h, 0.0)
         g = np.stack([h, self.length * (1.0 - np.exp(-h / self.length))], axis=1) / v[:, None]  # (N, 2)
-        mean = np.einsum("ns,nsa->na", g, self.x)
-        var = np.einsum("ns,nst,nt->n", g, self.p, g) + integrated_gauss_markov_variance(self.sr, self.length, h) / v**2
+        mean = np.einsum("ns,nsa->na", g, x)
+        var = np.einsum("ns,nst,nt->n", g, p, g) + integrated_gauss_markov_variance(self.sr, self.length, h) / v**2
         return mean, np.sqrt(np.maximum(var, 0.0))
+
+class WindObservation:
+    """The estimator's outputs appended to observation rows: :data:`chute_env.observation.ESTIMATE_FIELDS`.
+
+    One filter per drop, fed the observation rows themselves (noise and latency included), so the same rows give
+    the same estimate wherever it runs: inside the v1 environments (``observation.wind_estimate``) or inside a
+    controller that receives the v0 rows and its reset infos (:meth:`from_infos`). The drift uses the measured
+    descent rate (at least 1 m/s).
+    """
+
+    def __init__(self, n: int, *, bias_std_mps: float, random_std_mps: float, correlation_m: float) -> None:
+        self.estimator = WindEstimator(bias_std_mps=bias_std_mps, random_std_mps=random_std_mps,
+                                       correlation_m=correlation_m)
+        self.estimator.reset(n)
+        self.low, self.high = (b[N_OBS:] for b in observation_bounds(True))
+
+    @classmethod
+    def from_infos(cls, infos: list[dict]) -> WindObservation:
+        """The estimator of a batch from its reset infos (``forecast_error``: one error model for the batch)."""
+        models = [info.get("forecast_error") for info in infos]
+        if not models or any(m is None for m in models):
+            raise ValueError("WindObservation: the reset infos carry no 'forecast_error' (the sonde's error model)")
+        if any(m != models[0] for m in models[1:]):
+            raise ValueError("WindObservation: the drops of one batch must share the forecast error model")
+        return cls(len(infos), **models[0])
+
+    def start(self, rows, obs: np.ndarray) -> np.ndarray:
+        """New episodes for the drops ``rows``, whose first observations are ``obs`` (k, N_OBS): augmented rows."""
+        self.estimator.restart(rows)
+        return self._augment(obs, rows)
+
+    def advance(self, obs: np.ndarray) -> np.ndarray:
+        """The next observations of every drop (N, N_OBS): augmented rows (N, N_OBS + N_ESTIMATE) float32."""
+        return self._augment(obs, None)
+
+    def _augment(self, obs: np.ndarray, rows) -> np.ndarray:
+        o = np.asarray(obs, dtype=float)
+        self.estimator.update(o, rows=rows)
+        out = np.empty((len(o), N_OBS + N_ESTIMATE))
+        out[:, :N_OBS] = o
+        out[:, N_OBS:N_OBS + 2], out[:, N_OBS + 2] = self.estimator.error_now(rows)
+        drift, drift_std = self.estimator.drift_correction(np.maximum(-o[:, OBS_INDEX["vz"]], 1.0), rows)
+        out[:, N_OBS + 3:N_OBS + 5] = o[:, [OBS_INDEX["forecast_drift_x"], OBS_INDEX["forecast_drift_y"]]] + drift
+        out[:, N_OBS + 5] = drift_std
+        out[:, N_OBS:] = np.clip(out[:, N_OBS:], self.low, self.high)
+        return out.astype(np.float32)

@@ -87,11 +87,13 @@ def _doc_number(text: str) -> float:
 
 def test_documented_tables_match_the_spaces_and_the_riser_commands():
     """Parse the Action and Observation tables of the env docstring (what users read) and compare them with the
-    spaces the env really has and the riser command of every action."""
+    spaces the env really has (v0: the first 21 rows; v1: all 27) and the riser command of every action."""
     from chute_env.actuators import ACTION_PRESSURE
+    from chute_env.observation import ESTIMATE_FIELDS
 
     env = gym.make("chute_env/Landing-v0")
-    space = env.observation_space
+    space = gym.make("chute_env/Landing-v1").observation_space
+    fields = OBSERVATION_FIELDS + ESTIMATE_FIELDS
     doc = chute_env.envs.landing.__doc__
     rows = [[c.strip() for c in line.split("|")[1:-1]] for line in doc.splitlines()
             if line.startswith("| ") and line.split("|")[1].strip().isdigit()]
@@ -102,11 +104,12 @@ def test_documented_tables_match_the_spaces_and_the_riser_commands():
         risers = [] if vented == "none" else [int(k) for k in vented.split(",")]
         assert int(num) == a
         assert [k + 1 for k in range(4) if ACTION_PRESSURE[a, k] == 0.0] == sorted(risers), f"action {a}"
-    assert space.shape == (len(observations),)
+    assert space.shape == (len(observations),) and env.observation_space.shape == (len(OBSERVATION_FIELDS),)
+    np.testing.assert_array_equal(env.observation_space.low, space.low[:len(OBSERVATION_FIELDS)])
     for i, (num, name, unit, frame, lo, hi) in enumerate(observations):
         assert int(num) == i
-        assert name.split(":")[0] == OBSERVATION_FIELDS[i][0]
-        assert unit == OBSERVATION_FIELDS[i][1] and frame.split()[0] == OBSERVATION_FIELDS[i][2].split()[0]
+        assert name.split(":")[0] == fields[i][0]
+        assert unit == fields[i][1] and frame.split()[0] == fields[i][2].split()[0]
         assert space.low[i] == pytest.approx(_doc_number(lo), rel=1e-6), name
         assert space.high[i] == pytest.approx(_doc_number(hi), rel=1e-6), name
 

@@ -100,3 +100,116 @@ def test_it_measures_the_wind_of_a_simulated_drop():
         obs, _, term, trunc, _ = core.step(np.zeros(n, dtype=int))
         flying &= ~(term | trunc)
     assert np.sqrt(np.mean(np.square(errs))) < 0.85 * np.sqrt(np.mean(np.square(fcs)))
+
+
+def _fly(env, seed, steps=400):
+    obs, info = env.reset(seed=seed)
+    rows = [obs]
+    for k in range(steps):
+        obs, _, term, trunc, _ = env.step(5 if k % 60 < 30 else 0)
+        rows.append(obs)
+        if term or trunc:
+            break
+    return np.array(rows), info
+
+
+def test_the_v1_env_is_v0_with_the_estimate_of_its_own_observations_appended():
+    """Landing-v1 flies the v0 drop (same seed, same base fields) and appends what WindObservation makes of the v0
+    observation rows, so a controller given v0 rows and the reset infos computes exactly the v1 observation."""
+    import gymnasium as gym
+
+    from chute_env.observation import ESTIMATE_FIELDS
+    from chute_env.wind_estimator import WindObservation
+
+    v1 = gym.make("chute_env/Landing-v1")
+    assert v1.observation_space.shape == (N_OBS + len(ESTIMATE_FIELDS),)
+    rows1, _ = _fly(v1, 11)
+    rows0, info0 = _fly(gym.make("chute_env/Landing-v0"), 11)
+    assert rows1.shape[0] == rows0.shape[0] > 100
+    np.testing.assert_array_equal(rows1[:, :N_OBS], rows0)
+    w = WindObservation.from_infos([info0])
+    mine = [w.start([0], rows0[:1])[0]] + [w.advance(r[None])[0] for r in rows0[1:]]
+    np.testing.assert_array_equal(np.array(mine), rows1)
+    assert all(v1.observation_space.contains(r) for r in rows1)
+    # the estimate moves away from the prior as wind is met, and its uncertainty shrinks
+    std = rows1[:, OBS_INDEX["wind_error_std"]]
+    assert std[-1] < 0.8 * std[0]
+    assert np.abs(rows1[-1, [OBS_INDEX["wind_error_x"], OBS_INDEX["wind_error_y"]]]).max() > 0.0
+
+
+def test_the_batched_v1_env_restarts_each_drops_estimate_with_its_episode():
+    """Sub-env i of the native batched v1 env equals the single v1 env seeded s + i, across an automatic reset
+    (a restarted drop's estimate begins from the prior again, the others fly on)."""
+    import gymnasium as gym
+
+    venv = gym.make_vec("chute_env/LandingCalm-v1", num_envs=2, vectorization_mode="vector_entry_point",
+                        episode={"time_limit_s": 60.0})
+    obs, _ = venv.reset(seed=3)
+    single = [gym.make("chute_env/LandingCalm-v1", episode={"time_limit_s": 60.0}) for _ in range(2)]
+    ref = [e.reset(seed=3 + i)[0] for i, e in enumerate(single)]
+    restarts = 0
+    for _ in range(90):  # past the 60 s limit: both drops are truncated and restart
+        np.testing.assert_array_equal(obs, np.array(ref))
+        obs, _, term, trunc, _ = venv.step(np.array([1, 0]))
+        restarts += int(np.sum(term | trunc))
+        for i, e in enumerate(single):
+            o, _, t, tr, _ = e.step([1, 0][i])
+            ref[i] = e.reset()[0] if (t or tr) else o
+    assert restarts == 2
+
+
+def test_the_heading_frame_turns_the_estimate_pairs():
+    from chute_env.observation import heading_frame
+
+    rows, _ = _fly(__import__("gymnasium").make("chute_env/Landing-v1"), 4, steps=50)
+    h = heading_frame(rows)
+    for a, b in (("wind_error_x", "wind_error_y"), ("estimated_drift_x", "estimated_drift_y")):
+        i, j = OBS_INDEX[a], OBS_INDEX[b]
+        np.testing.assert_allclose(np.hypot(h[:, i], h[:, j]), np.hypot(rows[:, i], rows[:, j]), rtol=1e-5, atol=1e-4)
+    np.testing.assert_array_equal(h[:, OBS_INDEX["wind_error_std"]], rows[:, OBS_INDEX["wind_error_std"]])
+
+
+def test_a_policy_trained_on_v1_flies_the_v0_drops_as_it_would_fly_v1(tmp_path):
+    """The sb3 controller of a wind_estimate policy, given v0 rows and reset infos, acts as its model does on the
+    v1 observations of the same drops."""
+    pytest.importorskip("stable_baselines3")
+    import json
+
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    from chute_env.agents.sb3_policy import SB3Policy
+    from chute_env.observation import heading_frame
+
+    v1 = gym.make("chute_env/Landing-v1")
+    model = PPO("MlpPolicy", v1, seed=0, device="cpu", n_steps=64, batch_size=64)
+    model.save(tmp_path / "model.zip")
+    (tmp_path / "manifest.json").write_text(json.dumps({"algo": "PPO", "observation_frame": "heading",
+                                                        "wind_estimate": True}))
+    ctrl = SB3Policy(tmp_path, trust=True)
+    v0 = gym.make("chute_env/Landing-v0")
+    o0, info = v0.reset(seed=21)
+    o1, _ = v1.reset(seed=21)
+    ctrl.reset(21, infos=[info])
+    acts = set()
+    for _ in range(150):
+        a = int(ctrl.act_batch(o0[None])[0])
+        assert a == int(model.predict(heading_frame(o1[None]), deterministic=True)[0][0])
+        acts.add(a)
+        o0, _, t, tr, _ = v0.step(a)
+        o1, *_ = v1.step(a)
+        if t or tr:
+            break
+    assert len(acts) > 1  # the comparison saw the policy choose more than one command
+    with pytest.raises(ValueError, match="reset infos"):
+        ctrl.reset(0)
+
+
+def test_an_unknown_shipped_policy_is_named():
+    pytest.importorskip("stable_baselines3")
+    from chute_env.agents.sb3_policy import SB3Policy
+
+    with pytest.raises(ValueError, match="not a shipped policy; shipped .*landing"):
+        SB3Policy(policy="nope")
+    with pytest.raises(ValueError, match="either path"):
+        SB3Policy("x", policy="landing")

@@ -52,7 +52,7 @@ class SeededEval(BaseCallback):
         seeds = list(range(self.cfg.eval.seed, self.cfg.eval.seed + self.cfg.eval.episodes))
         res = fly_test_set(LEVELS[self.cfg.env_id], lambda: LiveModel(self.model, vecnorm, self.cfg.eval.deterministic,
                                                                      self.cfg.observation_frame),
-                           seeds, len(seeds), overrides=self.cfg.env_kwargs)
+                           seeds, len(seeds), overrides=self.cfg.scenario_overrides)
         return metrics(res)
 
     def _on_step(self) -> bool:
@@ -125,7 +125,7 @@ class RerunTraining(BaseCallback):
         vecnorm = self.model.get_vec_normalize_env()
         frame = self.cfg.observation_frame
         res = fly_test_set(LEVELS[self.cfg.env_id], lambda: LiveModel(self.model, vecnorm, frame=frame),
-                           [self.cfg.eval.seed], 1, log_rate_hz=5.0, overrides=self.cfg.env_kwargs)
+                           [self.cfg.eval.seed], 1, log_rate_hz=5.0, overrides=self.cfg.scenario_overrides)
         d = res["drops"][0]
         log_drop(self.rec, d["columns"], z_ground=d["z_ground"], system=d["system"], wind_profile=d["wind"],
                  prefix=f"eval_drops/step_{int(self.num_timesteps)}", miss_m=d["miss"])

@@ -12,7 +12,7 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from chute_env import config_files
-from chute_env.envs import LEVELS
+from chute_env.envs import LEVELS, env_overrides
 from chute_env.params import (  # noqa: F401  (parse_overrides: the train CLI's KEY=VALUE)
     NAME_PATTERN,
     ConfigError,
@@ -84,11 +84,25 @@ class TrainConfig(_Frozen):
     def _check(self) -> TrainConfig:
         if self.env_id not in LEVELS:
             raise ValueError(f"env_id {self.env_id!r}: allowed {sorted(LEVELS)}")
+        if self.backend == "rllib" and self.wind_estimate:
+            raise ValueError(f"env_id {self.env_id!r}: the wind-estimate observations are not supported on the rllib "
+                             "backend yet; use backend sb3 or a v0 env")
         if self.algo in ("DQN", "QRDQN") and self.policy not in ("MlpPolicy",):
             raise ValueError(f"policy {self.policy!r}: {self.algo} supports MlpPolicy here")
         if self.algo == "RecurrentPPO" and self.policy != "MlpLstmPolicy":
             raise ValueError("policy: RecurrentPPO needs 'MlpLstmPolicy'")
         return self
+
+    @property
+    def scenario_overrides(self) -> dict:
+        """The scenario overrides of the env: its version's (:data:`chute_env.envs.VERSION_OVERRIDES`) and
+        ``env_kwargs``."""
+        return env_overrides(self.env_id, self.env_kwargs)
+
+    @property
+    def wind_estimate(self) -> bool:
+        """Whether the env's observations carry the wind estimate (the v1 envs, or env_kwargs saying so)."""
+        return bool(self.scenario_overrides.get("observation", {}).get("wind_estimate", False))
 
 
 def load_train_config(name_or_path: str | Path, overrides: list[str] | None = None) -> TrainConfig:

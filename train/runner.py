@@ -53,7 +53,7 @@ def make_vec_env(cfg: TrainConfig, run_dir: Path | None):
         from chute_env.envs.sb3_vec import SB3LandingVecEnv
 
         venv = SB3LandingVecEnv(num_envs=cfg.n_envs, scenario=LEVELS[cfg.env_id], seed=cfg.seed,
-                                obs_transform=obs_transform(cfg.observation_frame), **cfg.env_kwargs)
+                                obs_transform=obs_transform(cfg.observation_frame), **cfg.scenario_overrides)
     else:
         import gymnasium as gym
 

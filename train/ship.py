@@ -81,6 +81,7 @@ def ship_policy(run_dir: Path, dest: Path = SHIPPED_POLICY_DIR, *, wall_time_s: 
             "algo": cfg.algo,
             "env_id": cfg.env_id,
             "observation_frame": cfg.observation_frame,
+            "wind_estimate": cfg.wind_estimate,
             "sha256": {f: sha256_of(tmp / f) for f in pickled},
             "total_timesteps": cfg.total_timesteps,
             "best_eval": best,

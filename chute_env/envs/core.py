@@ -25,6 +25,7 @@ from chute_env.kernel import ENV_SLICES
 from chute_env.observation import N_OBS, OBS_HIGH, OBS_LOW, ForecastTables, observe
 from chute_env.scenario import Scenario
 from chute_env.simulator import Simulator, payload_state_u
+from chute_env.wind_estimator import WindObservation
 
 _ZG = ENV_SLICES["z_ground_msl"].start  # per-step hot path: the layout's offset, not a view object
 FORECAST_TOP_AGL_M = 10_500.0  # highest release (ReleaseConfig) + the forecast's 500 m above it
@@ -50,10 +51,14 @@ class LandingCore:
         self._buffers: list[list[np.ndarray]] = [[] for _ in range(n)]
         self._potential = np.zeros(n)  # predicted miss |L| at the previous decision (m)
         self._started = False
+        fe = scenario.forecast
+        self.wind_obs = WindObservation(n, bias_std_mps=fe.bias_std_mps, random_std_mps=fe.random_std_mps,
+                                        correlation_m=fe.correlation_m) if o.wind_estimate else None
 
     # -- episodes ----------------------------------------------------------------------------------------
     def reset_drops(self, indices, rngs) -> np.ndarray:
-        """Start new episodes for ``indices`` with their generators; returns their observations (k, N_OBS)."""
+        """Start new episodes for ``indices`` with their generators; returns their observations (k, N_OBS), with the
+        wind estimate appended (k, N_OBS + N_ESTIMATE) when the scenario's ``observation.wind_estimate`` is on."""
         indices = list(indices)
         for i, rng in zip(indices, rngs, strict=True):
             self.rngs[i] = rng
@@ -76,7 +81,7 @@ class LandingCore:
             noisy = self._noisy(i, obs[i])
             self._buffers[i] = [noisy] * (self.latency + 1)
             out[k] = noisy
-        return out
+        return out if self.wind_obs is None else self.wind_obs.start(indices, out)
 
     def episode_info(self, i: int) -> dict:
         """What the system knows before release (reset info): the dropsonde forecast (wind profile and the
@@ -151,4 +156,6 @@ class LandingCore:
             buf.append(self._noisy(i, obs[i]))
             del buf[0]
             out[i] = buf[0]
+        if self.wind_obs is not None:
+            out = self.wind_obs.advance(out)
         return out, reward.astype(np.float64), terminated.copy(), truncated.copy(), ended

@@ -57,6 +57,19 @@ the nearest feasible command.
 What a real system knows (GPS/IMU-like state and a dropsonde forecast), never the true wind or gusts. Sensor
 noise and latency are scenario settings (``observation``).
 
+Version 1 (``observation.wind_estimate: true``) appends the in-flight wind estimator's outputs, ``Box(27,)``
+(:data:`chute_env.observation.ESTIMATE_FIELDS`, computed from the 21 fields above by
+:class:`chute_env.wind_estimator.WindObservation`):
+
+| Num | Observation | Unit | Frame | Min | Max |
+|-----|-------------|------|-------|-----|-----|
+| 21 | wind_error_x: estimated forecast error at this altitude, east | m/s | ENU | -100 | 100 |
+| 22 | wind_error_y: estimated forecast error at this altitude, north | m/s | ENU | -100 | 100 |
+| 23 | wind_error_std: its standard deviation per axis | m/s | - | 0 | 100 |
+| 24 | estimated_drift_x: forecast drift plus the estimated error's drift, east | m | ENU | -50000 | 50000 |
+| 25 | estimated_drift_y: the same, north | m | ENU | -50000 | 50000 |
+| 26 | estimated_drift_std: its standard deviation per axis | m | - | 0 | 50000 |
+
 ## Rewards
 See :mod:`chute_env.envs.core`: progress of the forecast-predicted landing point, an actuation cost per command
 change, and at the end the scaled miss distance and a success bonus; all weights in the scenario's ``reward``.
@@ -85,7 +98,7 @@ from gymnasium import spaces
 
 from chute_env.actuators import N_ACTIONS, check_action
 from chute_env.envs.core import LandingCore
-from chute_env.observation import OBS_HIGH, OBS_LOW
+from chute_env.observation import observation_bounds
 from chute_env.params import ConfigError, validate_model
 from chute_env.scenario import Scenario, apply_overrides, load_scenario
 
@@ -110,7 +123,8 @@ class LandingEnv(gym.Env):
         self.base_scenario = resolve_scenario(scenario, overrides)
         self.render_mode = render_mode
         self.action_space = spaces.Discrete(N_ACTIONS)
-        self.observation_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
+        low, high = observation_bounds(self.base_scenario.observation.wind_estimate)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self._core: LandingCore | None = None
         self._trail: list[np.ndarray] = []
         self.record_trajectory = render_mode == "rerun"  # keep the physics-rate history (Rerun wrapper, replay)

@@ -18,7 +18,7 @@ from gymnasium.vector.utils import batch_space
 from chute_env.actuators import N_ACTIONS
 from chute_env.envs.core import LandingCore
 from chute_env.envs.landing import resolve_scenario
-from chute_env.observation import OBS_HIGH, OBS_LOW
+from chute_env.observation import observation_bounds
 from chute_env.scenario import Scenario
 
 END_KEYS = ("miss_distance_m", "touchdown_velocity", "actuations", "is_success", "flight_time_s",
@@ -35,7 +35,8 @@ class LandingVectorEnv(VectorEnv):
         self.num_envs = int(num_envs)
         self.scenario = resolve_scenario(scenario, overrides)
         self.single_action_space = spaces.Discrete(N_ACTIONS)
-        self.single_observation_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
+        low, high = observation_bounds(self.scenario.observation.wind_estimate)
+        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.core = LandingCore(self.scenario, self.num_envs)
