@@ -91,3 +91,16 @@ def density(h_msl, dT: float = 0.0, model: str = "isa"):
     h = np.asarray(h_msl, dtype=float)
     out = np.array([air_density(float(x), float(dT), code) for x in h.ravel()]).reshape(h.shape)
     return float(out) if out.ndim == 0 else out
+
+
+def measured_temperature_offset(z_msl: np.ndarray, temperature_k: np.ndarray) -> tuple[float, float, int] | None:
+    """(mean, standard error, count) of T - T_ISA(z) (K) over a sounding's finite levels, or None without one.
+
+    The standard error treats the levels as independent (a sonde's temperature noise is, its bias is not)."""
+    z, t = np.asarray(z_msl, dtype=float), np.asarray(temperature_k, dtype=float)
+    ok = np.isfinite(z) & np.isfinite(t)
+    if not ok.any():
+        return None
+    d = t[ok] - np.array([isa_temperature_pressure(h)[0] for h in z[ok]])
+    se = float(np.std(d, ddof=1) / math.sqrt(d.size)) if d.size > 1 else math.inf
+    return float(d.mean()), se, int(d.size)

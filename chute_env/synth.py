@@ -42,6 +42,8 @@ class SensorConfig(_Frozen):
     sonde_spacing_m: float = Field(100.0, gt=0.0, le=2000.0)
     sonde_std_mps: float = Field(0.7, ge=0.0, le=10.0)
     sonde_bias_std_mps: float = Field(0.5, ge=0.0, le=10.0)
+    sonde_temperature: bool = Field(False, description="the sonde also measures temperature (wind.csv temperature_k)")
+    sonde_temperature_std_k: float = Field(0.5, ge=0.0, le=20.0)
 
 
 def _sample(truth: dict, rate_hz: float, offset_s: float = 0.0) -> tuple[np.ndarray, dict]:
@@ -99,6 +101,12 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
     z = np.arange(setup.z_ground_msl, setup.release_u[2] + s.sonde_spacing_m, s.sonde_spacing_m)
     w = setup.wind(z)[:, :2] + rng.normal(0, s.sonde_bias_std_mps, 2) + rng.normal(0, s.sonde_std_mps, (len(z), 2))
     sonde = {"z": z, "wx": w[:, 0], "wy": w[:, 1]}
+    if s.sonde_temperature:  # its own generator: switching it on changes no other sensor's noise
+        from chute_env.atmosphere import isa_temperature_pressure
+
+        trng = seeding.np_random(seed + 7_000_019)[0]
+        t_isa = np.array([isa_temperature_pressure(h)[0] for h in z])
+        sonde["temperature_k"] = t_isa + setup.temperature_offset_k + trng.normal(0, s.sonde_temperature_std_k, len(z))
     summary = sim.summary(0, target)
     zt = np.arange(setup.z_ground_msl, setup.release_u[2] + 50.0, 50.0)
     wt = setup.wind(zt)

@@ -222,6 +222,9 @@ def test_sysid_claims_nothing_without_an_effect(tmp_path):
     assert rep["effects"] == []
     assert rep["unexplained"] is False
     assert set(EFFECTS) >= {c["name"] for c in rep["attribution"][0]}
+    assert "temperature_offset" not in {c["name"] for c in rep["attribution"][0]}
+    assert rep["temperature"]["identifiable"] is False and "not identifiable" in rep["temperature"]["note"]
+    assert {d["source"] for d in rep["temperature"]["per_drop"].values()} == {"declared"}
 
 
 def test_single_drop_is_split_in_time_and_the_bias_found(yaw_bias_campaign):
@@ -237,3 +240,25 @@ def test_single_drop_is_split_in_time_and_the_bias_found(yaw_bias_campaign):
 def test_sysid_rejects_unknown_candidates(one_drop, capsys):
     assert main(["sysid", str(one_drop), "--out", "unused", "--candidates", "breathing,wobble"]) == 2
     assert "unknown candidate effect(s) ['wobble']" in capsys.readouterr().err
+
+
+def test_the_sondes_temperature_gives_the_offset_and_without_it_none_is_claimed(one_drop, tmp_path):
+    """A sonde that measures temperature (synth-drop sonde_temperature) gives the day's offset, a hidden +12 K, to
+    within its error, and the loader uses it instead of the declared one; the pipeline never fits the offset
+    (it is the k_CD0 direction), and says so."""
+    from chute_env.sysid.candidates import NOT_FITTED, library_candidates
+
+    hot = (EFFECTS["temperature_offset"], {"delta_t_k": 12.0})
+    write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("none"), "none", 31, effects=[hot],
+                         sensors=SensorConfig(sonde_temperature=True))
+    truth = json.loads((tmp_path / "d" / "truth.json").read_text())["temperature_offset_k"]
+    assert "temperature_k" in read_drop_log(tmp_path / "d").wind
+    f = load_flight(tmp_path / "d")
+    assert f.temperature_source == "sonde" and 0.0 < f.temperature_offset_se_k < 0.3
+    assert abs(f.temperature_offset_k - truth) < 3.0 * f.temperature_offset_se_k
+    assert any("the sonde measures ISA" in n for n in f.notes)
+    plain = load_flight(one_drop)
+    assert plain.temperature_source == "declared" and plain.temperature_offset_se_k is None
+    assert "temperature_offset" in NOT_FITTED
+    names = {c.effect.name for c in library_candidates([plain], [], [], names=["temperature_offset"])}
+    assert names == set()

@@ -107,13 +107,14 @@ def _levels(path: Path, z, wx, wy, p, temp, rh) -> dict[str, np.ndarray]:
 
 
 def isa_temperature_offset(sonde: dict, z_lo: float, z_hi: float) -> float | None:
-    """Mean T - T_ISA(z) (K) of the sounding's levels in [z_lo, z_hi] m MSL (troposphere lapse 6.5 K/km)."""
+    """Mean T - T_ISA(z) (K) of the sounding's levels in [z_lo, z_hi] m MSL."""
+    from chute_env.atmosphere import measured_temperature_offset  # numba: imported only when it is needed
+
     if "temperature_k" not in sonde:
         return None
-    m = (sonde["z"] >= z_lo) & (sonde["z"] <= z_hi) & np.isfinite(sonde["temperature_k"])
-    if not m.any():
-        return None
-    return float(np.mean(sonde["temperature_k"][m] - (288.15 - 0.0065 * sonde["z"][m])))
+    m = (sonde["z"] >= z_lo) & (sonde["z"] <= z_hi)
+    got = measured_temperature_offset(sonde["z"][m], sonde["temperature_k"][m])
+    return None if got is None else got[0]
 
 
 SONDE_FORMATS = {"eol": read_eol, "uwyo": read_uwyo}

@@ -33,12 +33,21 @@ def _clip(effect: Effect, values: dict) -> dict:
     return {k: float(np.clip(v, *effect.params[k].bounds)) for k, v in full.items()}
 
 
+# Effects of the library that attribution never fits, and why. A temperature offset scales the density by
+# T_ISA / (T_ISA + dT) at every altitude, and so the descent rate as a drag factor k_CD0 does: over a 1.5 km
+# descent the two differ by 0.1 % of the descent rate, far below what turbulence leaves in it. A sonde that
+# measures temperature gives it directly (the loader applies it); without one it is not identifiable.
+NOT_FITTED = {"temperature_offset": "not identifiable from the flight: it changes the descent rate as k_CD0 does "
+                                    "(0.1 % apart over the descent); measured instead where wind.csv has temperature_k"}
+
+
 def library_candidates(flights: list[Flight], base_res: list[dict], eq_err: list[dict], seed: int = 0,
                        names=None) -> list[Candidate]:
-    """Candidates for every registered effect (or those in ``names``), with starts from the baseline."""
+    """Candidates for every registered effect (or those in ``names``), with starts from the baseline; never those
+    in :data:`NOT_FITTED`."""
     out = []
     for name, eff in EFFECTS.items():
-        if names is not None and name not in names:
+        if (names is not None and name not in names) or name in NOT_FITTED:
             continue
         maker = _STARTS.get(name)
         cands = maker(eff, flights, base_res, eq_err) if maker else [_generic(eff, seed)]
@@ -108,10 +117,6 @@ def _yaw_bias(eff, flights, base_res, eq_err):
     return [Candidate(eff, ("cn0",), [{"cn0": cn0}, {"cn0": 0.0}])]
 
 
-def _temperature(eff, flights, base_res, eq_err):
-    return [Candidate(eff, ("delta_t_k",), [{"delta_t_k": -15.0}, {"delta_t_k": 15.0}])]
-
-
 def _control_drag(eff, flights, base_res, eq_err):
     return [Candidate(eff, ("d1", "d2"), [{"d1": -0.05, "d2": -0.1}, {"d1": 0.05, "d2": 0.1}])]
 
@@ -124,5 +129,5 @@ def _pendulum(eff, flights, base_res, eq_err):
 
 
 _STARTS = {"breathing": _breathing, "vertical_air": _vertical_air, "pma_asymmetry": _pma,
-           "rigging_yaw_bias": _yaw_bias, "temperature_offset": _temperature, "control_drag": _control_drag,
+           "rigging_yaw_bias": _yaw_bias, "control_drag": _control_drag,
            "pendulum_instability": _pendulum}

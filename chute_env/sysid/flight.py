@@ -65,7 +65,7 @@ class Flight:
     sonde: WindProfile  # the dropsonde's mean wind (m/s, ENU) against altitude
     system: SystemParams
     z_ground_msl: float
-    temperature_offset_k: float
+    temperature_offset_k: float  # the sonde's measured offset against ISA where it has temperature, else declared
     atmosphere: str
     imu_offset_s: float
     notes: list[str] = field(default_factory=list)
@@ -73,6 +73,8 @@ class Flight:
     _gps_splines: tuple = ()  # (position splines, velocity splines), x y z each
     _gps_raw: tuple = ()  # (fix times, positions (m, 3), velocities (m, 3) or None): the fixes as logged
     gps_latency_s: float = 0.0
+    temperature_source: str = "declared"  # "sonde": measured along the flight's altitudes (wind.csv temperature_k)
+    temperature_offset_se_k: float | None = None  # its standard error (sonde only)
 
     def segment(self, i0: int, i1: int, name: str) -> Flight:
         """The grid samples i0..i1-1 as a flight of their own (a replay of it starts at t[i0], on the log clock)."""
@@ -247,6 +249,8 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
         sonde=sonde,
         system=system, z_ground_msl=float(log.meta["drop_zone_elevation_m"]),
         temperature_offset_k=float(atm.get("temperature_offset_k", 0.0)), atmosphere=str(atm.get("model", "isa")),
+        temperature_source=atm.get("temperature_source", "declared"),
+        temperature_offset_se_k=atm.get("temperature_offset_se_k"),
         imu_offset_s=0.0,
         notes=notes, _imu_splines=(eul_spl, rate_spl), _gps_splines=(pos_spl, vel_spl),
         _gps_raw=raw,
@@ -315,7 +319,28 @@ def _sonde_and_meta(log: DropLog, path: Path | None, z_track: np.ndarray, notes:
     if z_lo > z_track.min() + 50.0 or z_hi < z_track.max() - 50.0:
         notes.append(f"wind.csv: the sonde covers {z_lo:.0f}-{z_hi:.0f} m, the flight {z_track.min():.0f}-"
                      f"{z_track.max():.0f} m; held constant outside")
-    return sonde, system, meta.get("atmosphere", {})
+    return sonde, system, _measured_atmosphere(log, wpath, z_track, notes)
+
+
+def _measured_atmosphere(log: DropLog, wpath: Path, z_track: np.ndarray, notes: list[str]) -> dict:
+    """meta.json's atmosphere, with the temperature offset the sonde measured over the flight's altitudes when
+    wind.csv carries temperature_k (a measurement beats a declaration: data compatibility, not a fit)."""
+    from chute_env.atmosphere import measured_temperature_offset
+
+    atm = dict(log.meta.get("atmosphere", {}))
+    if "temperature_k" not in log.wind:
+        return atm
+    band = (log.wind["z"] >= z_track.min() - 50.0) & (log.wind["z"] <= z_track.max() + 50.0)
+    got = measured_temperature_offset(log.wind["z"][band], log.wind["temperature_k"][band])
+    if got is None or got[2] < 2:
+        notes.append(f"{wpath}: column 'temperature_k' has fewer than two levels in the flight's altitudes; the "
+                     "declared temperature offset is used")
+        return atm
+    dt, se, n = got
+    declared = float(atm.get("temperature_offset_k", 0.0))
+    notes.append(f"{wpath}: the sonde measures ISA {dt:+.2f} +- {se:.2f} K over {n} levels (declared "
+                 f"{declared:+.2f} K); the measured offset is used")
+    return atm | {"temperature_offset_k": dt, "temperature_source": "sonde", "temperature_offset_se_k": se}
 
 
 def _imu(tr: dict, tpath: Path, notes: list[str]):

@@ -35,7 +35,7 @@ from scipy import stats
 from chute_env.effects import EFFECTS, load_effect_module
 from chute_env.sysid import filter_error as fe
 from chute_env.sysid import fit as fitmod
-from chute_env.sysid.candidates import library_candidates
+from chute_env.sysid.candidates import NOT_FITTED, library_candidates
 from chute_env.sysid.compatibility import estimate_gps_latency, estimate_imu_offset
 from chute_env.sysid.fit import Dataset, Structure, Term
 from chute_env.sysid.flight import Flight, FlightDataError, load_flight
@@ -396,6 +396,16 @@ def _smoothed_winds(sp: Split, structure: Structure) -> dict:
     return out
 
 
+def _temperature_report(flights: list[Flight]) -> dict:
+    """Where each drop's temperature offset comes from: measured by its sonde (with a standard error) or declared
+    in meta.json, which identification cannot check (:data:`NOT_FITTED`)."""
+    measured = all(f.temperature_source == "sonde" for f in flights)
+    return {"identifiable": measured,
+            "note": "measured by the sondes" if measured else NOT_FITTED["temperature_offset"],
+            "per_drop": {f.name: {"offset_k": f.temperature_offset_k, "source": f.temperature_source,
+                                  "se_k": f.temperature_offset_se_k} for f in flights}}
+
+
 def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progress=None,
               method: str = "output-error") -> SysidResult:
     """The whole pipeline on drop-log folders (see the module docstring). ``method``: ``output-error`` or
@@ -431,6 +441,8 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         say(f"filter noise on the baseline's residuals {noise.to_json()}")
     base_rows = sp.fit.residual_sets([baseline])[0]
     eq = [equation_errors(f, _sp_vector(f, baseline)) for f in sp.fit.flights]
+    for name in sorted(set(candidates or ()) & set(NOT_FITTED)):
+        say(f"candidate {name}: not fitted, {NOT_FITTED[name]}")
     cands = library_candidates(sp.fit.flights, base_rows, eq, seed=seed, names=candidates)
     current, rounds, free_of = _forward_selection(sp, baseline, cands, prior, say)
     if method == "filter-error" and current is not baseline:
@@ -456,6 +468,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "imu_time_offset_s": {f.name: f.imu_offset_s for f in flights},
         "gps_latency_s": {f.name: f.gps_latency_s for f in flights},
         "time_shifts": {name: {k: v.to_json() for k, v in c.items()} for name, c in clocks.items()},
+        "temperature": _temperature_report(flights),
         "baseline": {"steps": steps, "factors": baseline.terms[0].values},
         "factors": base_ci,
         "effects": effects,

@@ -11,7 +11,9 @@
 - ``residual_tests`` (whiteness, spectral peak, command cross-correlation; before / after on the held-out drops),
   ``attribution`` (every round's candidates and their scores), ``baseline`` (the two steps), ``drops``,
   ``loader_notes``, ``imu_time_offset_s``, ``gps_latency_s``, ``time_shifts`` (every clock estimate with its
-  standard error, correlation and whether it was applied), ``channel_scales``, ``thresholds``, ``chute_env_version``.
+  standard error, correlation and whether it was applied), ``temperature`` (``identifiable``, ``note`` and per drop
+  the offset used, its ``source``, sonde or declared, and standard error), ``channel_scales``, ``thresholds``,
+  ``chute_env_version``.
 """
 
 from __future__ import annotations
