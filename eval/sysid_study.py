@@ -24,7 +24,7 @@ import numpy as np
 from chute_env.effects import EFFECTS, load_effect_module
 from chute_env.fileio import atomic_write
 from chute_env.scenario import load_scenario
-from chute_env.synth import write_campaign
+from chute_env.synth import SensorConfig, write_campaign
 from chute_env.sysid.pipeline import run_sysid
 from chute_env.sysid.report import public
 
@@ -63,16 +63,23 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
         draw = DRAWS.get(name)
         effects.append((eff, eff.values(draw(rng) if draw else {})))
     folder = work / f"{case.replace(':', '_')}_{seed}"
-    write_campaign(folder, scenario, [seed * 10 + k for k in range(6)], effects=tuple(effects))
+    # A temperature offset is measured, never fitted (chute_env.sysid.candidates.NOT_FITTED): its campaigns carry
+    # the sonde's temperature, and it counts as named when the report says it was measured and every drop's offset
+    # is within 3 standard errors (or 1 K) of the truth.
+    hot = "temperature_offset" in names
+    paths = write_campaign(folder, scenario, [seed * 10 + k for k in range(6)], effects=tuple(effects),
+                           sensors=SensorConfig(sonde_temperature=True) if hot else None)
     t0 = time.perf_counter()
     rep = public(run_sysid([folder], candidates=LIBRARY, method=method))
     wall = time.perf_counter() - t0
     claimed = {e["name"]: e for e in rep["effects"]}
-    params = []
+    params = _measured_temperature(rep, paths) if hot else []
+    if hot and rep["temperature"]["identifiable"] and all(p["close"] for p in params):
+        claimed["temperature_offset"] = {"params": {}}
     for eff, vals in effects:
         found = claimed.get(eff.name)
         for k, v in vals.items():
-            if found and found["params"][k]["fitted"]:
+            if found and found["params"].get(k, {}).get("fitted"):
                 lo, hi = found["params"][k]["ci95"]
                 params.append({"effect": eff.name, "param": k, "true": v, "value": found["params"][k]["value"],
                                "ci95": [lo, hi], "inside": bool(lo <= v <= hi)})
@@ -87,6 +94,20 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
                       else all(e.name in claimed for e, _ in effects)),
             "unexplained": rep["unexplained"], "remaining": rep["remaining"], "params": params,
             "heldout_before": m["before"]["heldout"], "heldout_after": m["after"]["heldout"], "wall_s": wall}
+
+
+def _measured_temperature(rep: dict, paths: list[Path]) -> list[dict]:
+    """Each drop's temperature offset as the loader measured it from the sonde, against truth.json."""
+    out = []
+    for p in paths:
+        got = rep["temperature"]["per_drop"][p.name]
+        true = json.loads((p / "truth.json").read_text())["temperature_offset_k"]
+        half = 1.96 * (got["se_k"] if got["se_k"] is not None else math.inf)
+        out.append({"effect": "temperature_offset", "param": "offset_k", "true": true, "value": got["offset_k"],
+                    "ci95": [got["offset_k"] - half, got["offset_k"] + half],
+                    "inside": bool(abs(got["offset_k"] - true) <= half),
+                    "close": bool(abs(got["offset_k"] - true) <= max(1.5 * half, 1.0))})
+    return out
 
 
 def summarize(rows: list[dict]) -> str:
