@@ -1,10 +1,13 @@
 """Effects: physics the base model lacks, as plug-ins with one interface, off unless asked for.
 
 An effect has a registered ``name``, a ``description`` and named parameters with defaults, bounds and units. It
-changes a drop through two hooks: :meth:`Effect.modify_setup` (the drop's environment: air, winds) and
+changes a drop through three hooks: :meth:`Effect.modify_setup` (the drop's environment: air, winds),
 :meth:`Effect.modify_params` (the compiled model's parameters by name, a :class:`chute_env.kernel.SystemVector`
-holding the effect knobs of :data:`chute_env.kernel.SYSTEM_FIELDS`). ``synth-drop --effect NAME:param=value,...``
-uses the same names.
+holding the effect knobs of :data:`chute_env.kernel.SYSTEM_FIELDS`) and :meth:`Effect.modify_sensors` (what
+``synth-drop`` measures: the sensors' rates, noise, biases, clock offsets, latency and scale, a
+:class:`chute_env.synth.SensorConfig`; the log's meta.json keeps the declared data sheet, truth.json the sensors
+as flown). ``synth-drop --effect NAME:param=value,...`` uses the same names. An effect cannot add states to the
+compiled model yet (a payload swing degree of freedom would need a kernel interface of its own).
 
 Add your own without editing the package: subclass :class:`Effect`, decorate it with :func:`register_effect` in
 your module, and pass the module's import path or file (``--effect-module mypkg.myeffects`` or
@@ -64,6 +67,12 @@ class Effect:
     def modify_params(self, sp: SystemVector, values: dict) -> None:
         """Change the drop's kernel parameters in place, by name (``sp.cn0 += 1e-4``, ``sp.tau_factor[k] *= 2``;
         fields in :data:`chute_env.kernel.SYSTEM_FIELDS`). Default: nothing."""
+
+    def modify_sensors(self, sensors, values: dict):
+        """Return the sensor model the drop is measured with (a :class:`chute_env.synth.SensorConfig`, frozen: build
+        a new one, ``SensorConfig.model_validate(sensors.model_dump() | {...})``, so its ranges are checked).
+        Default: unchanged."""
+        return sensors
 
     def describe(self) -> dict:
         return {"name": self.name, "description": self.description,

@@ -30,6 +30,7 @@ class SensorConfig(_Frozen):
     gps_horizontal_std_m: float = Field(1.5, ge=0.0, le=50.0)
     gps_vertical_std_m: float = Field(3.0, ge=0.0, le=50.0)
     gps_velocity_std_mps: float = Field(0.1, ge=0.0, le=5.0)
+    gps_velocity_scale: float = Field(1.0, ge=0.5, le=1.5, description="GPS velocity = scale x truth + noise")
     imu_rate_hz: float = Field(20.0, gt=0.0, le=200.0)
     attitude_std_rad: float = Field(0.005, ge=0.0, le=0.2)
     attitude_bias_std_rad: float = Field(0.005, ge=0.0, le=0.2)
@@ -61,6 +62,8 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
     truth = sim.drop_log_columns(0, target, 1.0 / sim.physics_dt)
     rng = seeding.np_random(seed + 7_000_003)[0]  # sensor noise independent of the flight's own generator
     s = sensors or SensorConfig()
+    for eff, v in effects:  # an effect may act on the sensors too (Effect.modify_sensors)
+        s = eff.modify_sensors(s, v)
     rows: dict[float, dict] = {}
 
     def add(times, cols):
@@ -77,7 +80,7 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
     add(tg, {"x": g["x"] + rng.normal(0, s.gps_horizontal_std_m, n),
              "y": g["y"] + rng.normal(0, s.gps_horizontal_std_m, n),
              "z": g["z"] + rng.normal(0, s.gps_vertical_std_m, n),
-             **{c: g[c] + rng.normal(0, s.gps_velocity_std_mps, n) for c in ("vx", "vy", "vz")}})
+             **{c: s.gps_velocity_scale * g[c] + rng.normal(0, s.gps_velocity_std_mps, n) for c in ("vx", "vy", "vz")}})
     ti, im = _sample(truth, s.imu_rate_hz, s.imu_time_offset_s)
     n = len(ti)
     att_bias = rng.normal(0, s.attitude_bias_std_rad, 3)
@@ -110,7 +113,7 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
     summary = sim.summary(0, target)
     zt = np.arange(setup.z_ground_msl, setup.release_u[2] + 50.0, 50.0)
     wt = setup.wind(zt)
-    true = {"effects": [{"name": e.name, "params": v} for e, v in effects], "seed": seed,
+    true = {"effects": [{"name": e.name, "params": v} for e, v in effects], "seed": seed, "sensors": s.model_dump(),
             "imu_time_offset_s": s.imu_time_offset_s, "gps_latency_s": s.gps_latency_s,
             "attitude_bias_rad": att_bias.tolist(),
             "rate_bias_radps": rate_bias.tolist(), "temperature_offset_k": setup.temperature_offset_k,

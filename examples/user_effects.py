@@ -18,3 +18,15 @@ class SluggishYaw(Effect):
 
     def modify_params(self, sp, v):
         sp.yaw_damping_time_s *= v["factor"]
+
+
+@register_effect
+class GpsVelocityScale(Effect):
+    name = "gps_velocity_scale"
+    description = "a GPS receiver whose velocities are scaled: it changes what is measured, not the flight"
+    params = {"scale": Param(1.05, (0.8, 1.2), "-", "logged velocity / true velocity")}
+
+    def modify_sensors(self, sensors, v):
+        # validated again: the product must stay inside SensorConfig's range
+        return type(sensors).model_validate(sensors.model_dump() | {"gps_velocity_scale":
+                                                                    sensors.gps_velocity_scale * v["scale"]})

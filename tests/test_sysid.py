@@ -262,3 +262,33 @@ def test_the_sondes_temperature_gives_the_offset_and_without_it_none_is_claimed(
     assert "temperature_offset" in NOT_FITTED
     names = {c.effect.name for c in library_candidates([plain], [], [], names=["temperature_offset"])}
     assert names == set()
+
+
+def test_an_effect_can_act_on_the_sensors(tmp_path):
+    """Effect.modify_sensors: the user example's GPS velocity scale changes what synth-drop logs (the velocities
+    1.1 x the truth), not the flight; truth.json records the sensors as flown, meta.json the declared data sheet."""
+    from chute_env.effects import load_effect_module
+    from chute_env.sysid.candidates import library_candidates
+
+    before = dict(EFFECTS)
+    try:
+        load_effect_module("examples/user_effects.py")
+        eff = EFFECTS["gps_velocity_scale"]
+        # a replay cannot see a sensor-only effect: it is never a candidate
+        assert not library_candidates([], [], [], names=["gps_velocity_scale"])
+    finally:
+        EFFECTS.clear()
+        EFFECTS.update(before)
+    quiet = SensorConfig(gps_velocity_std_mps=0.0, gps_latency_s=0.0)
+    write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("none"), "none", 41,
+                         effects=[(eff, eff.values({"scale": 1.1}))], sensors=quiet)
+    write_synthetic_drop(tmp_path / "ref", SCENARIO, make_controller("none"), "none", 41, sensors=quiet)
+    a, b = read_drop_log(tmp_path / "d"), read_drop_log(tmp_path / "ref")
+    ok = np.isfinite(a.trajectory["vz"])
+    np.testing.assert_allclose(a.trajectory["vz"][ok], 1.1 * b.trajectory["vz"][ok], rtol=1e-6, atol=1e-6)  # CSV digits
+    np.testing.assert_array_equal(a.trajectory["z"][ok], b.trajectory["z"][ok])  # the same flight, the same noise
+    truth = json.loads((tmp_path / "d" / "truth.json").read_text())
+    assert truth["sensors"]["gps_velocity_scale"] == pytest.approx(1.1)
+    assert a.meta["sensors"]["gps_velocity_scale"] == 1.0
+    with pytest.raises(ValueError, match="gps_velocity_scale"):
+        eff.modify_sensors(SensorConfig(gps_velocity_scale=1.4), {"scale": 1.2})

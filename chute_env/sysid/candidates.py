@@ -44,15 +44,21 @@ NOT_FITTED = {"temperature_offset": "not identifiable from the flight: it change
 def library_candidates(flights: list[Flight], base_res: list[dict], eq_err: list[dict], seed: int = 0,
                        names=None) -> list[Candidate]:
     """Candidates for every registered effect (or those in ``names``), with starts from the baseline; never those
-    in :data:`NOT_FITTED`."""
+    in :data:`NOT_FITTED`, nor effects that act on the sensors only (the replay models no sensor, so their fit would
+    be flat)."""
     out = []
     for name, eff in EFFECTS.items():
-        if (names is not None and name not in names) or name in NOT_FITTED:
+        if (names is not None and name not in names) or name in NOT_FITTED or not _acts_on_the_flight(eff):
             continue
         maker = _STARTS.get(name)
         cands = maker(eff, flights, base_res, eq_err) if maker else [_generic(eff, seed)]
         out.extend(cands)
     return out
+
+
+def _acts_on_the_flight(eff: Effect) -> bool:
+    cls = type(eff)
+    return cls.modify_setup is not Effect.modify_setup or cls.modify_params is not Effect.modify_params
 
 
 def _generic(eff: Effect, seed: int) -> Candidate:
