@@ -2,6 +2,7 @@
 arithmetic; determinism."""
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -37,8 +38,14 @@ def test_smoke_run_resume_load_evaluate(tmp_path):
     data = yaml.safe_load((run / "config.yaml").read_text())
     data["total_timesteps"] = 3072
     (run / "config.yaml").write_text(yaml.safe_dump(data))
+    before = json.loads((run / "eval.json").read_text())
+    from chute_env.train.callbacks import SeededEval
+
+    assert before and SeededEval(cfg, run, 1).best == min(e["cep50_m"] for e in before)  # a resume keeps the bar
     train(resume=run, progress_bar=False, trust=True)
     assert latest_checkpoint(run)[1] == 3072
+    after = json.loads((run / "eval.json").read_text())
+    assert after[:len(before)] == before and len(after) > len(before)  # the history goes on, not over
     # the final model loads (trusted: it is our own file) and flies the benchmark
     ctrl = SB3Policy(run / "final_model.zip", trust=True, vecnormalize=run / "final_vecnormalize.pkl")
     res = fly_test_set("landing_calm", lambda: ctrl, [1, 2], 2)

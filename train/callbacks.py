@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from chute_env.agents.base import Controller
 from chute_env.envs import LEVELS
 from chute_env.eval.benchmark import fly_test_set, metrics
+from chute_env.fileio import atomic_write
 from chute_env.observation import obs_transform
 
 
@@ -39,13 +41,18 @@ class LiveModel(Controller):
 
 class SeededEval(BaseCallback):
     """Every ``every_calls`` vectorized steps, fly the held-out seeds with the current policy, log the
-    benchmark metrics (eval/cep50_m, eval/mean_miss_m, eval/within_50m), and keep the best model by CEP50."""
+    benchmark metrics (eval/cep50_m, eval/mean_miss_m, eval/within_50m), and keep the best model by CEP50.
+
+    ``eval.json`` is rewritten after every evaluation, and a resumed run starts from the history (and the best
+    CEP50) it finds there: an interrupted run keeps its evaluations, and its best model is replaced only by a
+    better one."""
 
     def __init__(self, cfg, run_dir: Path, every_calls: int, on_eval=None) -> None:
         super().__init__()
         self.cfg, self.run_dir, self.every_calls, self.on_eval = cfg, Path(run_dir), every_calls, on_eval
-        self.best = np.inf
-        self.history: list[dict] = []
+        path = self.run_dir / "eval.json"
+        self.history: list[dict] = json.loads(path.read_text()) if path.is_file() else []
+        self.best = min((e["cep50_m"] for e in self.history), default=np.inf)
 
     def _evaluate(self) -> dict:
         vecnorm = self.model.get_vec_normalize_env()
@@ -61,6 +68,7 @@ class SeededEval(BaseCallback):
         m = self._evaluate()
         m["timesteps"] = int(self.num_timesteps)
         self.history.append(m)
+        atomic_write(self.run_dir / "eval.json", json.dumps(self.history, indent=2) + "\n")
         for k in ("cep50_m", "cep90_m", "mean_miss_m", "within_50m", "within_100m"):
             self.logger.record(f"eval/{k}", m[k])
         if m["cep50_m"] < self.best:

@@ -245,15 +245,13 @@ def _callbacks(cfg: TrainConfig, run_dir: Path):
 
 
 def _save_final(model, run_dir: Path, evaluations: list[dict]) -> None:
-    """The final model and statistics, the evaluation history, and a best model if no evaluation chose one."""
+    """The final model and statistics, the evaluation history (the whole run's, resumed parts included: the
+    evaluator starts from the eval.json it finds), and a best model if no evaluation chose one."""
     model.save(run_dir / "final_model.zip")
     vn = model.get_vec_normalize_env()
     if vn is not None:
         vn.save(str(run_dir / "final_vecnormalize.pkl"))
-    history = []
-    if (run_dir / "eval.json").is_file():
-        history = json.loads((run_dir / "eval.json").read_text())
-    atomic_write(run_dir / "eval.json", json.dumps(history + evaluations, indent=2) + "\n")
+    atomic_write(run_dir / "eval.json", json.dumps(evaluations, indent=2) + "\n")
     if not (run_dir / "best_model.zip").exists():  # no evaluation ran: the final model is the best we have
         model.save(run_dir / "best_model.zip")
         if vn is not None:
