@@ -222,6 +222,9 @@ class RewardConfig(_Frozen):
     success_bonus: float = Field(1.0, ge=0.0, le=100.0)
     actuation_cost: float = Field(0.01, ge=0.0, le=10.0)
     distance_scale_m: float = Field(100.0, gt=0.0, le=10000.0)
+    shaping: Literal["forecast", "estimate"] = Field(
+        "forecast", description="the predicted landing point of the progress term: with the forecast drift, or with "
+        "the drift of the in-flight wind estimate (needs observation.wind_estimate)")
 
 
 class EpisodeConfig(_Frozen):
@@ -245,6 +248,12 @@ class Scenario(_Frozen):
     observation: ObservationConfig = ObservationConfig()
     reward: RewardConfig = RewardConfig()
     episode: EpisodeConfig = EpisodeConfig()
+
+    @model_validator(mode="after")
+    def _check(self) -> Scenario:
+        if self.reward.shaping == "estimate" and not self.observation.wind_estimate:
+            raise ValueError("reward.shaping = 'estimate' needs observation.wind_estimate: true (the v1 envs)")
+        return self
 
 
 def available_scenarios() -> list[str]:

@@ -213,3 +213,28 @@ def test_an_unknown_shipped_policy_is_named():
         SB3Policy(policy="nope")
     with pytest.raises(ValueError, match="either path"):
         SB3Policy("x", policy="landing")
+
+
+def test_estimate_shaping_changes_only_the_progress_reward():
+    """reward.shaping: estimate (v1 only) flies the same drop with the same observations; its progress term is
+    that of the estimate-corrected landing point, so the rewards differ."""
+    import gymnasium as gym
+
+    a = gym.make("chute_env/Landing-v1")
+    b = gym.make("chute_env/Landing-v1", reward={"shaping": "estimate"})
+    oa, _ = a.reset(seed=8)
+    ob, _ = b.reset(seed=8)
+    ra, rb = [], []
+    for k in range(400):
+        act = 6 if k % 50 < 25 else 0
+        oa, r1, t, tr, _ = a.step(act)
+        ob, r2, *_ = b.step(act)
+        np.testing.assert_array_equal(oa, ob)
+        ra.append(r1)
+        rb.append(r2)
+        if t or tr:
+            break
+    assert t and not np.allclose(ra, rb)
+    assert np.isfinite(rb).all()
+    with pytest.raises(Exception, match="needs observation.wind_estimate"):
+        gym.make("chute_env/Landing-v0", reward={"shaping": "estimate"})

@@ -8,7 +8,9 @@ Reward (weights in the scenario's ``reward`` section, distances scaled by ``dist
         - c_a [command changed]                             actuation cost
         + at the episode end: -w_m miss / D + b [miss < success_radius_m]
 L = (payload position - target) + forecast drift to the ground, i.e. where the canopy would land unsteered under
-the forecast; at truncation the end term uses |L| for the miss.
+the forecast; at truncation the end term uses |L| for the miss. With ``reward.shaping: estimate`` (the wind
+estimate observed, v1 envs) L also carries the drift the estimate adds to the forecast's (the observed
+estimated_drift - forecast_drift).
 """
 
 from __future__ import annotations
@@ -22,12 +24,13 @@ from chute_env import dynamics as dyn
 from chute_env.actuators import check_actions
 from chute_env.episodes import sample_episode
 from chute_env.kernel import ENV_SLICES
-from chute_env.observation import N_OBS, OBS_HIGH, OBS_LOW, ForecastTables, observe
+from chute_env.observation import N_OBS, OBS_HIGH, OBS_INDEX, OBS_LOW, ForecastTables, observe
 from chute_env.scenario import Scenario
 from chute_env.simulator import Simulator, payload_state_u
 from chute_env.wind_estimator import WindObservation
 
 _ZG = ENV_SLICES["z_ground_msl"].start  # per-step hot path: the layout's offset, not a view object
+_EDX, _FDX = OBS_INDEX["estimated_drift_x"], OBS_INDEX["forecast_drift_x"]
 FORECAST_TOP_AGL_M = 10_500.0  # highest release (ReleaseConfig) + the forecast's 500 m above it
 
 
@@ -74,14 +77,21 @@ class LandingCore:
         for i in indices:
             self.forecasts.set(i, self.episodes[i].forecast, self.episodes[i].setup)
             self.target[i] = self.episodes[i].target_xy
-        self._potential[indices] = self._predicted_miss()[indices]
         obs = observe(self.sim, self.forecasts, self.target)
         out = np.empty((len(indices), N_OBS), dtype=np.float32)
         for k, i in enumerate(indices):
             noisy = self._noisy(i, obs[i])
             self._buffers[i] = [noisy] * (self.latency + 1)
             out[k] = noisy
-        return out if self.wind_obs is None else self.wind_obs.start(indices, out)
+        if self.wind_obs is not None:
+            out = self.wind_obs.start(indices, out)
+        payload = payload_state_u(self.sim.X, self.sim.z_payload)
+        rows = self.forecasts.lookup(payload[0][:, 2] - self.sim.ENV[:, _ZG])
+        full = np.zeros((self.n, out.shape[1]), dtype=np.float32)
+        full[indices] = out
+        potential = self._shaping_potential(self._predicted_miss(payload, rows), payload, rows, full)
+        self._potential[indices] = potential[indices]
+        return out
 
     def episode_info(self, i: int) -> dict:
         """What the system knows before release (reset info): the dropsonde forecast (wind profile and the
@@ -124,6 +134,25 @@ class LandingCore:
             forecast_rows = self.forecasts.lookup(pos[:, 2] - self.sim.ENV[:, _ZG])
         return np.linalg.norm(pos[:, :2] - self.target + forecast_rows[:, 2:4], axis=1)
 
+    def _shaping_potential(self, miss_pred, payload, rows, out) -> np.ndarray:
+        """|L| of the progress reward: the forecast-predicted miss, or (``reward.shaping: estimate``) the miss
+        predicted with the drift the wind estimate observed in ``out`` adds to the forecast's."""
+        if self.scenario.reward.shaping == "forecast":
+            return miss_pred
+        pos = payload[0]
+        extra = out[:, [_EDX, _EDX + 1]] - out[:, [_FDX, _FDX + 1]]
+        return np.linalg.norm(pos[:, :2] - self.target + rows[:, 2:4] + extra, axis=1)
+
+    def _observed(self, obs: np.ndarray) -> np.ndarray:
+        """This decision's rows through each drop's latency buffer (and the wind estimate, when on)."""
+        out = np.empty((self.n, N_OBS), dtype=np.float32)
+        for i in range(self.n):
+            buf = self._buffers[i]
+            buf.append(self._noisy(i, obs[i]))
+            del buf[0]
+            out[i] = buf[0]
+        return out if self.wind_obs is None else self.wind_obs.advance(out)
+
     # -- stepping ----------------------------------------------------------------------------------------
     def step(self, actions):
         """Advance every drop one decision. Returns obs (N, N_OBS) float32, reward, terminated, truncated (N,)
@@ -136,10 +165,12 @@ class LandingCore:
         truncated = sim.truncated & ~terminated
         payload = payload_state_u(sim.X, sim.z_payload)
         rows = self.forecasts.lookup(payload[0][:, 2] - sim.ENV[:, _ZG])
+        out = self._observed(observe(sim, self.forecasts, self.target, payload, rows))
         miss_pred = self._predicted_miss(payload, rows)
+        potential = self._shaping_potential(miss_pred, payload, rows, out)
         scale = rw.distance_scale_m
-        reward = rw.progress_weight * (self._potential - miss_pred) / scale - rw.actuation_cost * changed
-        self._potential = miss_pred
+        reward = rw.progress_weight * (self._potential - potential) / scale - rw.actuation_cost * changed
+        self._potential = potential
         ended = {}
         for i in np.flatnonzero(terminated | truncated):
             s = sim.summary(int(i), self.target[i])
@@ -149,13 +180,4 @@ class LandingCore:
             ended[int(i)] = {"miss_distance_m": miss, "touchdown_velocity": np.array(s["touchdown_velocity_mps"]),
                              "actuations": s["actuations"], "is_success": success,
                              "flight_time_s": s["flight_time_s"], "touchdown_point_m": np.array(s["touchdown_point_m"])}
-        obs = observe(sim, self.forecasts, self.target, payload, rows)
-        out = np.empty((self.n, N_OBS), dtype=np.float32)
-        for i in range(self.n):
-            buf = self._buffers[i]
-            buf.append(self._noisy(i, obs[i]))
-            del buf[0]
-            out[i] = buf[0]
-        if self.wind_obs is not None:
-            out = self.wind_obs.advance(out)
         return out, reward.astype(np.float64), terminated.copy(), truncated.copy(), ended
