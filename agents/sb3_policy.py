@@ -169,18 +169,17 @@ class SB3Policy(Controller):
         super().reset(seed)
         self._state, self._start = None, True  # recurrent policies start each episode from a zero state
         self._wind = None
-        if self.wind_estimate:
+        if self.wind_estimate and infos:
             from chute_env.wind_estimator import WindObservation
 
-            if not infos:
-                raise ValueError("sb3 policy with wind_estimate: reset(infos=...) must give the drops' reset infos")
             self._wind = WindObservation.from_infos(infos)
 
     def act_batch(self, obs):
         o = np.asarray(obs, dtype=np.float32)
         if self.wind_estimate and o.shape[-1] == N_OBS:  # v0 rows: estimate here, as the v1 env does
             if self._wind is None:
-                raise ValueError("sb3 policy with wind_estimate: call reset(seed, infos) before acting on v0 rows")
+                raise ValueError("sb3 policy with wind_estimate: on v0 observations it needs the drops' reset infos; "
+                                 "call reset(seed, infos=...) first")
             o = self._wind.start(np.arange(len(o)), o) if self._start else self._wind.advance(o)
         if self.frame == "heading":
             from chute_env.observation import heading_frame

@@ -201,8 +201,9 @@ def test_a_policy_trained_on_v1_flies_the_v0_drops_as_it_would_fly_v1(tmp_path):
         if t or tr:
             break
     assert len(acts) > 1  # the comparison saw the policy choose more than one command
+    ctrl.reset(0)  # no infos (make_controller does this): fine until it must act on v0 rows
     with pytest.raises(ValueError, match="reset infos"):
-        ctrl.reset(0)
+        ctrl.act_batch(o0[None])
 
 
 def test_an_unknown_shipped_policy_is_named():
@@ -238,3 +239,15 @@ def test_estimate_shaping_changes_only_the_progress_reward():
     assert np.isfinite(rb).all()
     with pytest.raises(Exception, match="needs observation.wind_estimate"):
         gym.make("chute_env/Landing-v0", reward={"shaping": "estimate"})
+
+
+def test_the_shipped_wind_policy_flies_the_benchmark_entry():
+    """The standard suite's sb3_wind row: the shipped landing_wind policy by name, through the benchmark's own
+    controller construction (make_controller, then reset with the drops' infos)."""
+    pytest.importorskip("stable_baselines3")
+    from chute_env.eval.benchmark import ControllerEntry, fly_test_set, load_suite
+
+    entry = next(c for c in load_suite("standard").controllers if c.label == "sb3_wind")
+    assert entry == ControllerEntry(name="sb3", label="sb3_wind", kwargs={"policy": "landing_wind"})
+    res = fly_test_set("landing", entry, [10000, 10001], 2)
+    assert res["landed"].all() and np.isfinite(res["miss"]).all() and (res["actuations"] > 0).any()

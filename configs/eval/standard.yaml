@@ -8,6 +8,7 @@ controllers:
   - {name: heuristic}
   - {name: mpc}
   - {name: sb3}    # the shipped PPO policy (chute_env/policies/landing), checksum-verified
+  - {name: sb3, label: sb3_wind, kwargs: {policy: landing_wind}}  # PPO trained on Landing-v1 (wind estimate)
 drops: 200
 seed: 10000
 batch_size: 200
