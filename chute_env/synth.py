@@ -55,6 +55,20 @@ def _sample(truth: dict, rate_hz: float, offset_s: float = 0.0) -> tuple[np.ndar
     return tk + offset_s, out
 
 
+def _sonde(setup, s: SensorConfig, rng, seed: int) -> dict:
+    """The dropsonde's columns: the true mean wind with a bias and noise, and (``sonde_temperature``) temperature."""
+    z = np.arange(setup.z_ground_msl, setup.release_u[2] + s.sonde_spacing_m, s.sonde_spacing_m)
+    w = setup.wind(z)[:, :2] + rng.normal(0, s.sonde_bias_std_mps, 2) + rng.normal(0, s.sonde_std_mps, (len(z), 2))
+    sonde = {"z": z, "wx": w[:, 0], "wy": w[:, 1]}
+    if s.sonde_temperature:  # its own generator: switching it on changes no other sensor's noise
+        from chute_env.atmosphere import isa_temperature_pressure
+
+        trng = seeding.np_random(seed + 7_000_019)[0]
+        t_isa = np.array([isa_temperature_pressure(h)[0] for h in z])
+        sonde["temperature_k"] = t_isa + setup.temperature_offset_k + trng.normal(0, s.sonde_temperature_std_k, len(z))
+    return sonde
+
+
 def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors: SensorConfig | None = None):
     """Fly the drop and return (trajectory columns, dropsonde columns, truth dict)."""
     sim = run_scenario(scenario, controller, [seed], record=True, effects=tuple(effects))
@@ -101,15 +115,7 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
     traj = {"t": times, **{c: np.array([rows[t].get(c, np.nan) for t in times]) for c in names}}
 
     setup = sim.setups[0]
-    z = np.arange(setup.z_ground_msl, setup.release_u[2] + s.sonde_spacing_m, s.sonde_spacing_m)
-    w = setup.wind(z)[:, :2] + rng.normal(0, s.sonde_bias_std_mps, 2) + rng.normal(0, s.sonde_std_mps, (len(z), 2))
-    sonde = {"z": z, "wx": w[:, 0], "wy": w[:, 1]}
-    if s.sonde_temperature:  # its own generator: switching it on changes no other sensor's noise
-        from chute_env.atmosphere import isa_temperature_pressure
-
-        trng = seeding.np_random(seed + 7_000_019)[0]
-        t_isa = np.array([isa_temperature_pressure(h)[0] for h in z])
-        sonde["temperature_k"] = t_isa + setup.temperature_offset_k + trng.normal(0, s.sonde_temperature_std_k, len(z))
+    sonde = _sonde(setup, s, rng, seed)
     summary = sim.summary(0, target)
     zt = np.arange(setup.z_ground_msl, setup.release_u[2] + 50.0, 50.0)
     wt = setup.wind(zt)
