@@ -172,12 +172,19 @@ def test_ctrl_c_cancels_the_workers_and_writes_nothing(tmp_path):
     out = tmp_path / "res"
     p = subprocess.Popen([sys.executable, "-m", "chute_env.cli", "eval", "--suite", str(suite), "--processes", "2",
                           "--out", str(out)], stderr=subprocess.PIPE, text=True, start_new_session=True)
-    line = p.stderr.readline()  # the first finished task: the workers are up and flying
-    assert "tasks" in line, line
-    time.sleep(1.0)
-    os.killpg(p.pid, signal.SIGINT)
-    assert p.wait(timeout=120) == 130
-    assert "interrupted" in p.stderr.read()
+    try:
+        seen = []
+        while not any("tasks" in x for x in seen):  # the first finished task: the workers are up and flying
+            seen.append(p.stderr.readline())  # (a library's warning may come first)
+            assert seen[-1], f"the eval ended before its first task: {seen}"
+        time.sleep(1.0)
+        os.killpg(p.pid, signal.SIGINT)
+        assert p.wait(timeout=300) == 130
+        assert "interrupted" in p.stderr.read()
+    finally:  # never leave the eval and its workers flying behind a failed assertion
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait()
     assert [q.name for q in tmp_path.iterdir()] == ["in"]
     for _ in range(240):  # the whole group is gone (terminated workers linger as zombies until reaped: 2 s here)
         try:

@@ -73,6 +73,7 @@ def test_import_reproduces_the_drop_log_it_was_written_from(native, fmt):
     assert imp.meta["kind"] == "measured" and imp.meta["import"]["format"] == fmt
 
 
+@pytest.mark.slow  # about 2 minutes: two whole sysid runs
 def test_sysid_on_imported_logs_matches_the_native_log(native):
     """The acceptance round trip: chute sysid on each imported log names what it names on the native one, with
     the same parameter to 5 % (measured: 1.6 %, the action being rebuilt from telemetry), the same errors before

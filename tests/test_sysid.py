@@ -172,6 +172,7 @@ def yaw_bias_campaign(tmp_path_factory):
     return folder
 
 
+@pytest.mark.slow  # about 2.5 minutes on the whole pipeline: the default tier stays under 10
 def test_sysid_names_an_undeclared_yaw_bias_and_cuts_the_heading_error(yaw_bias_campaign, tmp_path):
     result = run_sysid([yaw_bias_campaign])
     rep = write_report(result, tmp_path / "report")
@@ -216,6 +217,7 @@ def test_filter_error_sysid_names_the_yaw_bias_and_writes_the_wind_it_met(yaw_bi
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow  # about 2 minutes: a whole six-drop campaign
 def test_sysid_claims_nothing_without_an_effect(tmp_path):
     write_campaign(tmp_path, SCENARIO, [800 + k for k in range(6)])
     rep = run_sysid([tmp_path])

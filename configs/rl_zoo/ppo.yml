@@ -28,3 +28,12 @@ chute_env/LandingGusty-v0:
 chute_env/Aircraft-v0:
   <<: *landing
   n_timesteps: !!float 4e6
+# The v1 levels (the wind estimate in the observations): the same settings.
+chute_env/LandingCalm-v1:
+  <<: *landing
+chute_env/Landing-v1:
+  <<: *landing
+  n_timesteps: !!float 6e6
+chute_env/LandingGusty-v1:
+  <<: *landing
+  n_timesteps: !!float 6e6
