@@ -251,3 +251,16 @@ def test_the_shipped_wind_policy_flies_the_benchmark_entry():
     assert entry == ControllerEntry(name="sb3", label="sb3_wind", kwargs={"policy": "landing_wind"})
     res = fly_test_set("landing", entry, [10000, 10001], 2)
     assert res["landed"].all() and np.isfinite(res["miss"]).all() and (res["actuations"] > 0).any()
+
+
+def test_overriding_the_observation_block_keeps_the_version():
+    """gym.make merges kwargs at the top level only; a v1 id keeps its wind estimate under a user's observation={...}
+    (single and native batched)."""
+    import gymnasium as gym
+
+    env = gym.make("chute_env/Landing-v1", observation={"position_noise_m": 1.0})
+    assert env.observation_space.shape == (N_OBS + 6,)
+    assert env.unwrapped.base_scenario.observation.position_noise_m == 1.0
+    venv = gym.make_vec("chute_env/Landing-v1", num_envs=2, vectorization_mode="vector_entry_point",
+                        observation={"position_noise_m": 1.0})
+    assert venv.single_observation_space.shape == (N_OBS + 6,)

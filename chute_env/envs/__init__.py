@@ -46,5 +46,7 @@ def register_envs() -> None:
             id=env_id,
             entry_point="chute_env.envs.landing:LandingEnv",
             vector_entry_point="chute_env.envs.vector:LandingVectorEnv",
-            kwargs={"scenario": scenario, **VERSION_OVERRIDES.get(env_id, {})},
+            # Its own argument, merged under the user's overrides field by field (gym.make merges kwargs
+            # only at the top level: observation={...} would drop the version's wind_estimate).
+            kwargs={"scenario": scenario, "version_overrides": VERSION_OVERRIDES.get(env_id, {})},
         )

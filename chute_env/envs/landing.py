@@ -99,7 +99,7 @@ from gymnasium import spaces
 from chute_env.actuators import N_ACTIONS, check_action
 from chute_env.envs.core import LandingCore
 from chute_env.observation import observation_bounds
-from chute_env.params import ConfigError, validate_model
+from chute_env.params import ConfigError, deep_merge, validate_model
 from chute_env.scenario import Scenario, apply_overrides, load_scenario
 
 
@@ -117,10 +117,11 @@ class LandingEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array", "rerun"], "render_fps": 10}
 
     def __init__(self, scenario: str | Scenario = "landing", render_mode: str | None = None,
-                 rerun_dir: str = "rerun-episodes", rerun_every: int = 1, **overrides) -> None:
+                 rerun_dir: str = "rerun-episodes", rerun_every: int = 1, version_overrides: dict | None = None,
+                 **overrides) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode {render_mode!r}: allowed {self.metadata['render_modes']} or None")
-        self.base_scenario = resolve_scenario(scenario, overrides)
+        self.base_scenario = resolve_scenario(scenario, deep_merge(version_overrides or {}, overrides))
         self.render_mode = render_mode
         self.action_space = spaces.Discrete(N_ACTIONS)
         low, high = observation_bounds(self.base_scenario.observation.wind_estimate)

@@ -19,6 +19,7 @@ from chute_env.actuators import N_ACTIONS
 from chute_env.envs.core import LandingCore
 from chute_env.envs.landing import resolve_scenario
 from chute_env.observation import observation_bounds
+from chute_env.params import deep_merge
 from chute_env.scenario import Scenario
 
 END_KEYS = ("miss_distance_m", "touchdown_velocity", "actuations", "is_success", "flight_time_s",
@@ -28,8 +29,10 @@ END_KEYS = ("miss_distance_m", "touchdown_velocity", "actuations", "is_success",
 class LandingVectorEnv(VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int = 1, scenario: str | Scenario = "landing", **overrides) -> None:
+    def __init__(self, num_envs: int = 1, scenario: str | Scenario = "landing", version_overrides: dict | None = None,
+                 **overrides) -> None:
         overrides.pop("max_episode_steps", None)  # the time limit lives in the scenario (episode.time_limit_s)
+        overrides = deep_merge(version_overrides or {}, overrides)  # a v1 id's own settings, under the user's
         if int(num_envs) < 1:
             raise ValueError(f"num_envs = {num_envs}: need at least 1")
         self.num_envs = int(num_envs)
