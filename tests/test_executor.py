@@ -170,8 +170,11 @@ def test_ctrl_c_cancels_the_workers_and_writes_nothing(tmp_path):
     suite = tmp_path / "in" / "suite.yaml"
     suite.write_text(json.dumps(SUITE.model_copy(update={"drops": 200}).model_dump()))
     out = tmp_path / "res"
+    # A shell starts background jobs with SIGINT ignored, and Python installs no KeyboardInterrupt handler then:
+    # the child gets the terminal's default, whatever this test runner inherited (nohup, `&`).
     p = subprocess.Popen([sys.executable, "-m", "chute_env.cli", "eval", "--suite", str(suite), "--processes", "2",
-                          "--out", str(out)], stderr=subprocess.PIPE, text=True, start_new_session=True)
+                          "--out", str(out)], stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         seen = []
         while not any("tasks" in x for x in seen):  # the first finished task: the workers are up and flying
