@@ -645,14 +645,11 @@ def _cmd_effects(args) -> int:
 
 
 def _cmd_sysid(args) -> int:
-    from chute_env.effects import load_effect_module
     from chute_env.sysid.pipeline import run_sysid
     from chute_env.sysid.report import REPORT_FOLDER, write_report
 
     if args.list_effects:  # the candidate library is the effect library
         return _cmd_effects(args)
-    for module in args.effect_module:
-        load_effect_module(module)
     if not args.logs or not args.out:
         raise ValueError("sysid: give LOG_DIR... and --out DIR (or --list-effects)")
     from chute_env.fileio import check_output_folder
@@ -660,7 +657,9 @@ def _cmd_sysid(args) -> int:
     check_output_folder(args.out, **REPORT_FOLDER)
     names = args.candidates.split(",") if args.candidates else None
     say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr))
-    result = run_sysid(args.logs, candidates=names, progress=say, method=args.method)
+    with make_cli_executor(args) as executor:
+        result = run_sysid(args.logs, effect_modules=args.effect_module, candidates=names, progress=say,
+                           method=args.method, executor=executor)
     rep = write_report(result, Path(args.out), plots=not args.no_plots, rrd=not args.no_rrd)
     print(json.dumps({"out": args.out, "effects": rep["effects"], "unexplained": rep["unexplained"],
                       "remaining": rep["remaining"], "metrics": rep["metrics"]}, indent=2))
@@ -839,6 +838,7 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--no-plots", action="store_true")
     i.add_argument("--no-rrd", action="store_true")
     i.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    executor_options(i, chunk=False)
     i.set_defaults(func=_cmd_sysid)
 
     t = add("train", help=f"train an SB3 policy from a YAML config ({', '.join(available('train'))})")

@@ -64,8 +64,9 @@ def controller_options(sub: argparse.ArgumentParser, default: str) -> None:
     trust_options(sub, "the controller")
 
 
-def executor_options(sub: argparse.ArgumentParser) -> None:
-    """--ray / --processes / --address / --chunk: where a sweep's chunks run (chute_env.executor)."""
+def executor_options(sub: argparse.ArgumentParser, *, chunk: bool = True) -> None:
+    """--ray / --processes / --address / --workers (and --chunk, for sweeps of drops): where the tasks run
+    (chute_env.executor)."""
     g = sub.add_mutually_exclusive_group()
     g.add_argument("--ray", action="store_true", help="run the chunks as Ray tasks (extra [ray]); a private local "
                    "instance unless --address is given")
@@ -73,7 +74,8 @@ def executor_options(sub: argparse.ArgumentParser) -> None:
     sub.add_argument("--address", help="with --ray: an existing Ray cluster (HOST:PORT or auto)")
     sub.add_argument("--workers", type=int_at_least(1), metavar="N",
                      help="with --ray and no --address: CPUs of the local instance (default: all)")
-    sub.add_argument("--chunk", type=int_at_least(1), metavar="N", help="drops per task (default: the batch size)")
+    if chunk:
+        sub.add_argument("--chunk", type=int_at_least(1), metavar="N", help="drops per task (default: the batch size)")
 
 
 def make_cli_executor(args):

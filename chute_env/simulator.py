@@ -267,9 +267,21 @@ class Simulator:
         self.status[mask] = dyn.LANDED
 
     def offset_mean_wind(self, offset_xy: np.ndarray) -> None:
-        """Every drop's mean wind = its setup's profile + a constant horizontal offset (N, 2) (m/s, ENU): a planner
-        correcting its forecast by the wind error it measured."""
-        self.WTAB[:] = self._wtab_base + np.asarray(offset_xy, dtype=float).reshape(self.n, 1, 2)
+        """Every drop's mean wind = its setup's profile + a horizontal offset (m/s, ENU): (N, 2) the same at every
+        altitude, or (N, nodes, 2) at the wind table's nodes (:attr:`wind_nodes_msl`, linear between them); a
+        planner correcting its forecast by the wind error it measured."""
+        off = np.asarray(offset_xy, dtype=float)
+        if off.shape not in ((self.n, 2), self.WTAB.shape):
+            raise ValueError(f"offset_mean_wind: offset of shape {off.shape}; allowed ({self.n}, 2) or "
+                             f"{self.WTAB.shape} (drops, wind-table nodes, 2)")
+        self.WTAB[:] = self._wtab_base + (off[:, None, :] if off.ndim == 2 else off)
+
+    @property
+    def wind_nodes_msl(self) -> np.ndarray:
+        """(N, nodes) altitudes (m MSL) of each drop's wind-table nodes (a uniform grid; the kernel holds the last
+        node's wind above it)."""
+        e = self.env
+        return np.asarray(e.wind_z0_m)[:, None] + np.asarray(e.wind_dz_m)[:, None] * np.arange(self.WTAB.shape[1])
 
     @property
     def params(self) -> SystemVector:

@@ -73,6 +73,28 @@ def test_restart_drops_continues_from_a_given_state(system):
     assert EnvVector(b.ENV).z_ground_msl[0] == 150.0
 
 
+def test_an_altitude_dependent_wind_offset_is_that_wind_profile(system):
+    """offset_mean_wind with one offset per wind-table node flies as a setup whose wind is the sum profile (a shear
+    of 0.01 /s east plus a constant 2 m/s north, exact on the linear interpolation between nodes) from the same
+    state."""
+    base = calm_setup(system)
+    a = Simulator(record=False)
+    a.reset([base])
+    z = a.wind_nodes_msl[0]
+    a.offset_mean_wind(np.stack([0.01 * (z - 150.0), np.full_like(z, 2.0)], axis=1)[None])
+    from chute_env.wind import WindProfile
+    b = Simulator(record=False)
+    b.reset([calm_setup(system, wind=WindProfile(z, np.stack([0.01 * (z - 150.0), np.full_like(z, 2.0)], axis=1)))])
+    assert np.allclose(b.wind_nodes_msl, a.wind_nodes_msl)
+    a.restart_drops([0], b.X.copy(), b.P.copy())  # released moving with the air, as b's setup starts
+    for _ in range(60):
+        a.step([0])
+        b.step([0])
+    assert np.allclose(a.X, b.X, atol=1e-9) and a.X[0, 1] > 100.0  # carried north by the offset
+    with pytest.raises(ValueError, match=r"allowed \(1, 2\)"):
+        a.offset_mean_wind(np.zeros((1, 3, 2)))
+
+
 def test_an_effect_by_name_changes_the_flight(system):
     from chute_env.effects import EFFECTS
 

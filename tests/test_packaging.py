@@ -56,6 +56,7 @@ def wheel_site(tmp_path_factory):
     return site
 
 
+@pytest.mark.slow  # about 2 minutes: every kernel compiles afresh for the wheel's own copy of the package
 def test_wheel_works_from_an_empty_folder(wheel_site, tmp_path):
     cwd = tmp_path / "empty"
     (cwd / "configs" / "scenarios").mkdir(parents=True)
@@ -138,6 +139,7 @@ def test_reset_info_stacks_for_every_level():
         venv.close()
 
 
+@pytest.mark.slow  # about a minute: RL Zoo's own process, its imports and a short training
 def test_rl_zoo_trains_with_the_shipped_hyperparameters(tmp_path):
     pytest.importorskip("rl_zoo3")
     conf = ROOT / "configs" / "rl_zoo" / "ppo.yml"

@@ -239,6 +239,21 @@ def test_single_drop_is_split_in_time_and_the_bias_found(yaw_bias_campaign):
     assert m["after"]["heldout"]["heading_rms_deg"] < 0.5 * m["before"]["heldout"]["heading_rms_deg"]
 
 
+def test_sysid_on_worker_processes_gives_the_serial_report(yaw_bias_campaign):
+    """The drops read and the candidates fitted on two worker processes (a user module's effect among them, which
+    a spawned worker knows only after importing the module): the report equals the serial one, value for value."""
+    from chute_env.executor import make_executor
+    from chute_env.sysid.report import public
+
+    kw = dict(effect_modules=["examples/user_effects.py"], candidates=["rigging_yaw_bias", "sluggish_yaw"])
+    logs = [yaw_bias_campaign / "drop_03", yaw_bias_campaign / "drop_04"]
+    serial = public(run_sysid(logs, **kw))
+    with make_executor("processes", workers=2) as ex:
+        parallel = public(run_sysid(logs, executor=ex, **kw))
+    assert {c["name"] for c in serial["attribution"][0]} == {"rigging_yaw_bias", "sluggish_yaw"}
+    assert json.dumps(parallel, sort_keys=True) == json.dumps(serial, sort_keys=True)
+
+
 def test_sysid_rejects_unknown_candidates(one_drop, capsys):
     assert main(["sysid", str(one_drop), "--out", "unused", "--candidates", "breathing,wobble"]) == 2
     assert "unknown candidate effect(s) ['wobble']" in capsys.readouterr().err

@@ -264,3 +264,20 @@ def test_overriding_the_observation_block_keeps_the_version():
     venv = gym.make_vec("chute_env/Landing-v1", num_envs=2, vectorization_mode="vector_entry_point",
                         observation={"position_noise_m": 1.0})
     assert venv.single_observation_space.shape == (N_OBS + 6,)
+
+
+def test_the_wind_knowledge_oracle_flies_the_true_mean_wind():
+    """eval.wind_knowledge: with an error-free forecast (no bias, no random error) the oracle's profile is the
+    forecast itself, so the arm with the shipped correction lands exactly where the MPC does; with the level's
+    forecast error it is another plan. An unknown arm is refused by name."""
+    from chute_env.eval.wind_knowledge import fly
+
+    exact = {"forecast": {"bias_std_mps": 0.0, "random_std_mps": 0.0}}
+    a = fly("landing", [10000, 10001], "forecast", overrides=exact)
+    b = fly("landing", [10000, 10001], "true_mean_following", overrides=exact)
+    assert np.array_equal(a, b)
+    c = fly("landing", [10000, 10001], "forecast")
+    d = fly("landing", [10000, 10001], "true_mean_following")
+    assert np.isfinite(c).all() and not np.array_equal(c, d)
+    with pytest.raises(ValueError, match="arm 'truth'; allowed forecast, true_mean"):
+        fly("landing", [10000], "truth")

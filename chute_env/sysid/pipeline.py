@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -63,6 +64,10 @@ HOLDOUT_TIME_FRACTION = 0.4
 XCORR_FACTOR = 1.5  # an input cross-correlation counts when it exceeds this many 99 % bands
 PEAK_PROMINENCE = 20.0
 SPARSE_R2 = 0.25
+
+
+def _load_named(path: Path) -> Flight:
+    return load_flight(path, name=path.name)
 
 
 def find_logs(paths) -> list[Path]:
@@ -315,17 +320,42 @@ def _sp_vector(flight: Flight, structure: Structure) -> np.ndarray:
     return sp
 
 
-def _forward_selection(sp, baseline: Structure, cands, prior: dict, say):
+def _worker_call(job: tuple):
+    """One call of a sysid on an executor's worker: the user's effect modules imported first (a spawned worker has
+    only the library), then the call, unpickled only now so that its effects from those modules resolve. The
+    payload comes from this run's own process (:func:`parallel_map`), not from a file."""
+    modules, payload = job
+    for m in modules:
+        if m not in _WORKER_MODULES:
+            load_effect_module(m)
+            _WORKER_MODULES.add(m)
+    fn, args = pickle.loads(payload)
+    return fn(*args)
+
+
+_WORKER_MODULES: set[str] = set()
+
+
+def parallel_map(executor, fn, arglists: list[tuple], modules=()) -> list:
+    """``[fn(*args) for args in arglists]``, on ``executor`` (``chute_env.executor``; in this process when None or
+    serial), in order. Each call is independent and deterministic, so the result does not depend on the executor."""
+    if executor is None or executor.kind == "serial":
+        return [fn(*args) for args in arglists]
+    return executor.map(_worker_call, [(tuple(modules), pickle.dumps((fn, args))) for args in arglists])
+
+
+def _forward_selection(sp, baseline: Structure, cands, prior: dict, say, run_many):
     """Add the best claimable candidate, refit, repeat (up to MAX_EFFECTS): the structure, the scored rounds and
-    the free parameters of every kept effect."""
+    the free parameters of every kept effect. ``run_many(fn, arglists)`` evaluates the candidates of a round (in
+    parallel where the run has an executor)."""
     current = baseline
     rounds = []
     free_of: dict[str, tuple[str, ...]] = {}
     for _ in range(MAX_EFFECTS):
         used = set(current.names())
         j_fit, ho = null_reference(sp, current, prior["k_cd0"])
-        scored = [evaluate_candidate(sp, current, c, j_fit, ho, prior["k_cd0"]) for c in cands
-                  if c.effect.name not in used]
+        scored = run_many(evaluate_candidate, [(sp, current, c, j_fit, ho, prior["k_cd0"]) for c in cands
+                                               if c.effect.name not in used])
         if not scored:
             break
         scored.sort(key=lambda r: -score(r))
@@ -407,10 +437,12 @@ def _temperature_report(flights: list[Flight]) -> dict:
 
 
 def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progress=None,
-              method: str = "output-error") -> SysidResult:
+              method: str = "output-error", executor=None) -> SysidResult:
     """The whole pipeline on drop-log folders (see the module docstring). ``method``: ``output-error`` or
     ``filter-error`` (:mod:`chute_env.sysid.filter_error`: the translational channels through the gust filter;
     its noise estimated on the prior's residuals, again on the baseline's, and once more before the final fit).
+    ``executor`` (``chute_env.executor``, default this process): where the drops are read and the candidates of
+    each round fitted, one task each; the report is the same on any executor.
     Long because it is the pipeline's one sequence, read top to bottom (load, clocks, split, noise, baseline,
     attribution, refit, report), each step a call, ending in the report's keys (a public contract) in one place."""
     if method not in METHODS:
@@ -424,7 +456,10 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     logs = find_logs(paths)
     if not logs:
         raise FlightDataError("no drop logs given")
-    flights = [load_flight(p, name=p.name) for p in logs]
+    def run_many(fn, arglists):
+        return parallel_map(executor, fn, arglists, effect_modules)
+
+    flights = run_many(_load_named, [(p,) for p in logs])
     clocks = align_clocks(flights)
     sp = split(flights)
     say(f"{len(flights)} drops: fitting on {sp.fit_names}, held out {sp.heldout_names}"
@@ -444,7 +479,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     for name in sorted(set(candidates or ()) & set(NOT_FITTED)):
         say(f"candidate {name}: not fitted, {NOT_FITTED[name]}")
     cands = library_candidates(sp.fit.flights, base_rows, eq, seed=seed, names=candidates)
-    current, rounds, free_of = _forward_selection(sp, baseline, cands, prior, say)
+    current, rounds, free_of = _forward_selection(sp, baseline, cands, prior, say, run_many)
     if method == "filter-error" and current is not baseline:
         _estimate_noise(sp, current, sp.fit.noise)
     result = fitmod.fit(sp.fit, with_free(current, free_of))
