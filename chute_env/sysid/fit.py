@@ -196,20 +196,22 @@ def fit(data: Dataset, structure: Structure, *, max_nfev: int = MAX_NFEV) -> Fit
     return FitResult(best, cost, se, n_eff)
 
 
-def jackknife_se(data: Dataset, structure: Structure) -> np.ndarray | None:
+def _refit_theta(data: Dataset, structure: Structure) -> np.ndarray:
+    return fit(data, structure, max_nfev=10).structure.theta()
+
+
+def jackknife_se(data: Dataset, structure: Structure, run_many=None) -> np.ndarray | None:
     """Delete-one-drop jackknife standard errors of the free parameters (None with fewer than 3 drops).
+    ``run_many(fn, arglists)`` runs the refits (default: one after another here; the pipeline passes its executor's).
 
     Residuals of one drop share one turbulence realization, so the drop-to-drop spread is the honest measure of
     what another campaign would give; the asymptotic errors of :func:`fit` see only the within-drop noise."""
     n = len(data.flights)
     if n < 3 or not structure.free:
         return None
-    est = []
-    for k in range(n):
-        keep = [i for i in range(n) if i != k]
-        sub = Dataset([data.flights[i] for i in keep], data.scales, data.noise)
-        est.append(fit(sub, structure, max_nfev=10).structure.theta())
-    est = np.array(est)
+    subs = [Dataset([f for i, f in enumerate(data.flights) if i != k], data.scales, data.noise) for k in range(n)]
+    refits = [(sub, structure) for sub in subs]
+    est = np.array(run_many(_refit_theta, refits) if run_many else [_refit_theta(*a) for a in refits])
     return np.sqrt((n - 1) / n * np.sum((est - est.mean(axis=0)) ** 2, axis=0))
 
 

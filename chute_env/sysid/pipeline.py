@@ -484,7 +484,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         _estimate_noise(sp, current, sp.fit.noise)
     result = fitmod.fit(sp.fit, with_free(current, free_of))
     final = result.structure
-    se_jack = fitmod.jackknife_se(sp.fit, final)
+    se_jack = fitmod.jackknife_se(sp.fit, final, run_many)
     if se_jack is not None:
         result.se = np.maximum(result.se, se_jack)
     tests_after = {"fit": residual_tests(sp.fit, final), "heldout": residual_tests(sp.heldout, final)}
