@@ -52,16 +52,18 @@ USER_MODULE = Path(__file__).resolve().parents[1] / "examples" / "user_effects.p
 LIBRARY = tuple(EFFECTS)  # the candidates: the package's library, before any user module registers
 
 
-def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-error") -> dict:
+def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-error", values=None) -> dict:
     """One campaign: ``case`` is 'none', a library effect, 'A+B' (two at once) or 'user:NAME' (an effect given
-    to synth-drop only, never to the candidates); identified by ``method`` (output-error or filter-error)."""
+    to synth-drop only, never to the candidates); identified by ``method`` (output-error or filter-error). The
+    effects' parameters are drawn from :data:`DRAWS`, or given per effect name in ``values``."""
     rng = np.random.default_rng(seed)
     names = [] if case == "none" else case.removeprefix("user:").split("+")
     effects = []
     for name in names:
         eff = EFFECTS[name]
         draw = DRAWS.get(name)
-        effects.append((eff, eff.values(draw(rng) if draw else {})))
+        given = (values or {}).get(name)
+        effects.append((eff, eff.values(given if given is not None else draw(rng) if draw else {})))
     folder = work / f"{case.replace(':', '_')}_{seed}"
     # A temperature offset is measured, never fitted (chute_env.sysid.candidates.NOT_FITTED): its campaigns carry
     # the sonde's temperature, and it counts as named when the report says it was measured and every drop's offset

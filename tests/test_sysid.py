@@ -309,3 +309,25 @@ def test_an_effect_can_act_on_the_sensors(tmp_path):
     assert a.meta["sensors"]["gps_velocity_scale"] == 1.0
     with pytest.raises(ValueError, match="gps_velocity_scale"):
         eff.modify_sensors(SensorConfig(gps_velocity_scale=1.4), {"scale": 1.2})
+
+
+def test_power_sizes_scale_from_no_effect_to_full_and_the_detectable_size_is_the_lowest_that_holds():
+    """eval.sysid_power: size 0 is the effect's null, 1 its full size, 2 twice as far (clipped to the bounds); the
+    detectable size is the smallest from which every larger size tried is named often enough."""
+    from chute_env.eval.sysid_power import FULL, NULL, sized_values, summarize
+
+    for name in FULL:
+        assert EFFECTS[name].values(NULL[name] | {k: v for k, v in FULL[name].items() if k not in NULL[name]}) \
+            == sized_values(name, 0.0)
+        assert sized_values(name, 1.0) == EFFECTS[name].values(FULL[name])
+    assert sized_values("rigging_yaw_bias", 2.0)["cn0"] == pytest.approx(6e-4)
+    assert sized_values("breathing", 10.0)["amplitude"] == EFFECTS["breathing"].params["amplitude"].bounds[1]
+    with pytest.raises(ValueError, match="'wobble' has no full size"):
+        sized_values("wobble", 1.0)
+    with pytest.raises(ValueError, match="size -1.0"):
+        sized_values("breathing", -1.0)
+    rows = [{"case": "breathing", "size": s, "named": n, "claimed": []}
+            for s, named in ((0.25, [1, 0, 0]), (0.5, [1, 1, 1]), (1.0, [1, 1, 0]), (2.0, [1, 1, 1])) for n in named]
+    assert summarize(rows, 0.6)["breathing"]["detectable_size"] == 0.5
+    assert summarize(rows, 0.9)["breathing"]["detectable_size"] == 2.0
+    assert summarize(rows[:3], 0.9)["breathing"]["detectable_size"] is None

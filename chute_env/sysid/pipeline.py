@@ -320,6 +320,9 @@ def _sp_vector(flight: Flight, structure: Structure) -> np.ndarray:
     return sp
 
 
+_WORKER_MODULES: set[str] = set()  # the effect modules this worker process has imported
+
+
 def _worker_call(job: tuple):
     """One call of a sysid on an executor's worker: the user's effect modules imported first (a spawned worker has
     only the library), then the call, unpickled only now so that its effects from those modules resolve. The
@@ -331,9 +334,6 @@ def _worker_call(job: tuple):
             _WORKER_MODULES.add(m)
     fn, args = pickle.loads(payload)
     return fn(*args)
-
-
-_WORKER_MODULES: set[str] = set()
 
 
 def parallel_map(executor, fn, arglists: list[tuple], modules=()) -> list:
@@ -441,8 +441,8 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     """The whole pipeline on drop-log folders (see the module docstring). ``method``: ``output-error`` or
     ``filter-error`` (:mod:`chute_env.sysid.filter_error`: the translational channels through the gust filter;
     its noise estimated on the prior's residuals, again on the baseline's, and once more before the final fit).
-    ``executor`` (``chute_env.executor``, default this process): where the drops are read and the candidates of
-    each round fitted, one task each; the report is the same on any executor.
+    ``executor`` (``chute_env.executor``, default this process): where the drops are read, the candidates of each
+    round fitted and the jackknife's refits run, one task each; the report is the same on any executor.
     Long because it is the pipeline's one sequence, read top to bottom (load, clocks, split, noise, baseline,
     attribution, refit, report), each step a call, ending in the report's keys (a public contract) in one place."""
     if method not in METHODS:
@@ -456,6 +456,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     logs = find_logs(paths)
     if not logs:
         raise FlightDataError("no drop logs given")
+
     def run_many(fn, arglists):
         return parallel_map(executor, fn, arglists, effect_modules)
 
