@@ -239,6 +239,7 @@ def test_single_drop_is_split_in_time_and_the_bias_found(yaw_bias_campaign):
     assert m["after"]["heldout"]["heading_rms_deg"] < 0.5 * m["before"]["heldout"]["heading_rms_deg"]
 
 
+@pytest.mark.slow  # about 45 s: the pipeline twice, and two spawned workers
 def test_sysid_on_worker_processes_gives_the_serial_report(yaw_bias_campaign):
     """The drops read and the candidates fitted on two worker processes (a user module's effect among them, which
     a spawned worker knows only after importing the module): the report equals the serial one, value for value."""

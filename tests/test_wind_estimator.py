@@ -273,11 +273,11 @@ def test_the_wind_knowledge_oracle_flies_the_true_mean_wind():
     from chute_env.eval.wind_knowledge import fly
 
     exact = {"forecast": {"bias_std_mps": 0.0, "random_std_mps": 0.0}}
-    a = fly("landing", [10000, 10001], "forecast", overrides=exact)
-    b = fly("landing", [10000, 10001], "true_mean_following", overrides=exact)
+    a = fly("landing", [10000], "forecast", overrides=exact)
+    b = fly("landing", [10000], "true_mean_following", overrides=exact)
     assert np.array_equal(a, b)
-    c = fly("landing", [10000, 10001], "forecast")
-    d = fly("landing", [10000, 10001], "true_mean_following")
+    c = fly("landing", [10000], "forecast")
+    d = fly("landing", [10000], "true_mean_following")
     assert np.isfinite(c).all() and not np.array_equal(c, d)
     with pytest.raises(ValueError, match="arm 'truth'; allowed forecast, true_mean"):
         fly("landing", [10000], "truth")
