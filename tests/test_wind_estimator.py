@@ -266,6 +266,7 @@ def test_overriding_the_observation_block_keeps_the_version():
     assert venv.single_observation_space.shape == (N_OBS + 6,)
 
 
+@pytest.mark.slow  # about 15 s: four MPC drops; the default tier stays under 10 minutes
 def test_the_wind_knowledge_oracle_flies_the_true_mean_wind():
     """eval.wind_knowledge: with an error-free forecast (no bias, no random error) the oracle's profile is the
     forecast itself, so the arm with the shipped correction lands exactly where the MPC does; with the level's
