@@ -95,17 +95,18 @@ def markdown(summary: dict, rate: float) -> str:
 
 
 def main(argv=None) -> int:
-    from chute_env.cli_options import executor_options, make_cli_executor
+    from chute_env.cli_options import executor_options, float_in, int_at_least, make_cli_executor
     from chute_env.executor import progress_printer
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--effects", default=",".join(FULL), help=f"comma-separated, of {', '.join(FULL)}")
     ap.add_argument("--sizes", default="0.25,0.5,1", help="comma-separated sizes (1: the full size)")
-    ap.add_argument("--seeds", type=int, default=3, help="campaigns per effect and size")
-    ap.add_argument("--first-seed", type=int, default=3000)
+    ap.add_argument("--seeds", type=int_at_least(1), default=3, help="campaigns per effect and size")
+    ap.add_argument("--first-seed", type=int_at_least(0), default=3000)
     ap.add_argument("--rate", type=float, default=0.8, help="the share of campaigns that must name the effect")
     ap.add_argument("--method", choices=("output-error", "filter-error"), default="output-error")
-    ap.add_argument("--turbulence", type=float, default=0.3, help="fraction of the MIL-spec light intensity")
+    ap.add_argument("--turbulence", type=float_in(0.0, 5.0), default=0.3,
+                    help="fraction of the MIL-spec light intensity (the scenario's intensity_scale, 0-5)")
     ap.add_argument("--scenario", default="sysid")
     ap.add_argument("--out", required=True)
     executor_options(ap, chunk=False)

@@ -84,7 +84,12 @@ def main() -> None:
     ap.add_argument("--seeds", default="10000:10200", help="FIRST:END (end excluded)")
     ap.add_argument("--out", type=Path, help="also write the JSON here")
     args = ap.parse_args()
-    a, b = (int(x) for x in args.seeds.split(":"))
+    try:
+        a, b = (int(x) for x in args.seeds.split(":"))
+    except ValueError:
+        ap.error(f"--seeds {args.seeds!r}: allowed FIRST:END, two integers")
+    if not 0 <= a < b:
+        ap.error(f"--seeds {args.seeds}: allowed 0 <= FIRST < END")
     res = run(args.level, range(a, b))
     text = json.dumps(res, indent=2)
     print(text)
