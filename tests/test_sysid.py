@@ -12,6 +12,7 @@ from chute_env.droplog import read_drop_log, write_drop_log
 from chute_env.effects import EFFECTS, parse_effect
 from chute_env.scenario import load_scenario
 from chute_env.synth import SensorConfig, write_campaign, write_synthetic_drop
+from chute_env.sysid import flight
 from chute_env.sysid.compatibility import estimate_gps_latency, estimate_imu_offset
 from chute_env.sysid.flight import FlightDataError, load_flight
 from chute_env.sysid.pipeline import run_sysid
@@ -95,6 +96,20 @@ def test_loader_requires_the_identification_columns(one_drop, tmp_path):
     (dst / "trajectory.csv").write_text("\n".join(rows) + "\n")
     with pytest.raises(FlightDataError, match=r"line 1: column 'action' is required"):
         load_flight(dst)
+
+
+def test_smoothing_splines_fitted_together_equal_those_fitted_one_by_one(monkeypatch):
+    """Channels that share their times are smoothed in one scipy call per weight where scipy allows it; the splines
+    are the ones the column-by-column path (older scipy) gives, so results do not depend on the scipy version."""
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.08, 0.12, 600))
+    y = np.stack([np.sin(t / 7.0), np.cos(t / 3.0), 0.01 * t], axis=1) + rng.normal(0.0, 0.05, (600, 3))
+    together = flight._splines(t, y)
+    monkeypatch.setattr(flight, "_MULTI_COLUMN", False)
+    alone = flight._splines(t, y)
+    for a, b in zip(together, alone, strict=True):
+        np.testing.assert_allclose(a(t), b(t), rtol=0, atol=1e-12)
+    assert np.std(together[0](t) - np.sin(t / 7.0)) < 0.03  # smoothed, not interpolated: the noise is 0.05
 
 
 def test_replay_of_a_clean_drop_reproduces_it(tmp_path):

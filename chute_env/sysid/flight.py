@@ -5,8 +5,8 @@
 1. checks what the format reader cannot: the columns identification needs, GPS rows complete, GPS gaps, at least
    30 s of flight, GPS velocity consistent with the GPS position track (outliers and biases named by file, line and
    column), a dropsonde profile covering the flight;
-2. smooths every channel with a penalized cubic spline whose smoothing weight is chosen by generalized cross
-   validation (:func:`scipy.interpolate.make_smoothing_spline`); derivatives come from the spline, never from
+2. smooths every channel with a penalized cubic spline (:func:`scipy.interpolate.make_smoothing_spline`) whose
+   smoothing weight is chosen by cross validation; derivatives come from the spline, never from
    differencing noisy samples.
 
 The sensors' clocks are checked later (:mod:`chute_env.sysid.compatibility`): the IMU clock against the
@@ -26,7 +26,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import make_smoothing_spline
+import scipy
+from scipy.interpolate import BSpline, make_smoothing_spline
 from scipy.ndimage import uniform_filter1d
 
 from chute_env.droplog import DropLog, DropLogError, read_drop_log
@@ -142,24 +143,45 @@ def _line(rows: np.ndarray, i: int) -> int:
     return int(rows[i]) + 2
 
 
-def _spline(t, y):
-    """Smoothing spline with the weight chosen by 5-fold cross validation on a contiguous window of at most 400
-    samples (the weight depends on the sample density and the noise, both uniform along a log; a full GCV over
-    thousands of samples costs seconds)."""
-    n = len(t)
+def _splines(t, y) -> list[BSpline]:
+    """One smoothing spline per column of ``y`` (n, m), each column's weight chosen by 5-fold cross validation on
+    a contiguous window of at most 400 samples (the weight depends on the sample density and the noise, both
+    uniform along a log; a full GCV over thousands of samples costs seconds).
+
+    The channels of one sensor share their sample times and are fitted together: scipy's set-up of a smoothing
+    spline depends on the times alone and is most of its cost.
+    """
+    n, m = y.shape
     i0 = max(0, (n - 400) // 2)
     tw, yw = t[i0:i0 + 400], y[i0:i0 + 400]
     folds = np.arange(len(tw)) % 5
-    best, lam_best = np.inf, None
-    scale = np.median(np.diff(tw)) ** 3
-    for lam in scale * np.logspace(-2, 6, 17):
-        err = 0.0
-        for k in range(1, 4):  # three of the five folds: enough to rank the weights, at 60 % of the cost
-            keep = folds != k
-            err += np.sum((make_smoothing_spline(tw[keep], yw[keep], lam=lam)(tw[~keep]) - yw[~keep]) ** 2)
-        if err < best:
-            best, lam_best = err, lam
-    return make_smoothing_spline(t, y, lam=lam_best / 0.8)  # fitted on 4/5 of the samples
+    lams = np.median(np.diff(tw)) ** 3 * np.logspace(-2, 6, 17)
+    err = np.zeros((len(lams), m))
+    for k in range(1, 4):  # three of the five folds: enough to rank the weights, at 60 % of the cost
+        keep = folds != k
+        fits = _fit_columns(tw[keep], np.tile(yw[keep], (1, len(lams))), np.repeat(lams, m))
+        pred = np.stack([s(tw[~keep]) for s in fits], axis=1).reshape(-1, len(lams), m)
+        err += np.sum((pred - yw[~keep][:, None, :]) ** 2, axis=0)
+    return _fit_columns(t, y, lams[np.argmin(err, axis=0)] / 0.8)  # the weights were chosen on 4/5 of the samples
+
+
+def _fit_columns(x, y, lam) -> list[BSpline]:
+    """Smoothing splines of the columns of ``y`` (n, m) with weights ``lam`` (m,): one scipy call per distinct
+    weight where scipy smooths several columns at once (1.16 and later), the same numbers column by column before."""
+    fits: list = [None] * y.shape[1]
+    for value in np.unique(lam):
+        cols = np.flatnonzero(lam == value)
+        if _MULTI_COLUMN:
+            spl = make_smoothing_spline(x, y[:, cols], lam=value)
+            splines = [BSpline.construct_fast(spl.t, spl.c[:, i], spl.k) for i in range(len(cols))]
+        else:
+            splines = [make_smoothing_spline(x, y[:, j], lam=value) for j in cols]
+        for j, spline in zip(cols, splines, strict=True):
+            fits[j] = spline
+    return fits
+
+
+_MULTI_COLUMN = tuple(int(p) for p in scipy.__version__.split(".")[:2]) >= (1, 16)
 
 
 # measured / model steady descent rate; feet read as metres give 3.3. The lower bound leaves room for rising air:
@@ -278,7 +300,7 @@ def _gps_track(tr: dict, tpath: Path, notes: list[str]):
             raise FlightDataError(msg + f" (over {GAP_ERROR_S:.0f} s: the track cannot be reconstructed)")
         notes.append(msg + " (bridged by the smoothing spline)")
     pos = np.stack([tr[c][gps] for c in ("x", "y", "z")], axis=1)
-    pos_spl = [_spline(tg, pos[:, j]) for j in range(3)]
+    pos_spl = _splines(tg, pos)
     if not all(c in tr and np.isfinite(tr[c][gps]).all() for c in ("vx", "vy", "vz")):
         notes.append(f"{tpath}: no complete GPS velocity columns; velocity from the position spline")
         return tg, pos_spl, [s.derivative() for s in pos_spl], (tg, pos, None)
@@ -295,7 +317,7 @@ def _gps_track(tr: dict, tpath: Path, notes: list[str]):
             raise FlightDataError(f"{tpath}: line {_line(rows[gps], k)}, column {c!r}: {vel[k, j]:.2f} m/s "
                                   f"disagrees with the position track ({vel[k, j] - d[k]:.2f} m/s) by more "
                                   f"than {VEL_OUTLIER_MPS} m/s")
-    return tg, pos_spl, [_spline(tg, vel[:, j]) for j in range(3)], (tg, pos, vel)
+    return tg, pos_spl, _splines(tg, vel), (tg, pos, vel)
 
 
 def _sonde_and_meta(log: DropLog, path: Path | None, z_track: np.ndarray, notes: list[str]):
@@ -354,12 +376,12 @@ def _imu(tr: dict, tpath: Path, notes: list[str]):
     eul = np.stack([tr["roll"][imu], tr["pitch"][imu], np.unwrap(tr["yaw"][imu])], axis=1)
     has_rates = all(c in tr for c in ("p", "q", "r")) and np.all(np.isfinite(np.stack(
         [tr[c][imu] for c in ("p", "q", "r")])))
-    eul_spl = [_spline(ti, eul[:, j]) for j in range(3)]
+    eul_spl = _splines(ti, eul)
     if not has_rates:
         notes.append(f"{tpath}: no body rates; the yaw equation error and the IMU clock offset are not available")
         return ti, eul_spl, None
     rates = np.stack([tr[c][imu] for c in ("p", "q", "r")], axis=1)
-    return ti, eul_spl, [_spline(ti, rates[:, j]) for j in range(3)]
+    return ti, eul_spl, _splines(ti, rates)
 
 
 def _telemetry(tr: dict, grid: np.ndarray, tpath: Path, notes: list[str]) -> np.ndarray | None:
