@@ -16,10 +16,19 @@ the target exactly in the forecast and leave nothing for the gusts it does not k
 every 5 s, keep the predicted landing point on the target all the way down. On development seeds 50000+ this took
 the CEP50 from 79.7 m (holds of 5, 15, 40 s and to the ground, 75 % drive margin) to 44.3 m.
 
+With ``wind_samples`` = K > 0 it plans against the wind estimator instead (:mod:`chute_env.wind_estimator`, the
+Kalman filter matched to the sonde's error model): every sequence is rolled out under K error profiles below the
+present altitude drawn from the filter's posterior (the bias and the altitude-correlated error met so far, and
+the Gauss-Markov error still to come, at the wind table's 10 m nodes), and scored by its mean miss over them. The
+draws are antithetic (the mean profile plus and minus each deviation; an odd K also flies the mean profile itself,
+so K = 1 plans with the filter's mean profile alone) and common to all sequences of a drop, so the sequences are
+compared on the same winds. Compute grows with K: K x ``max_rollouts`` rollouts per drop and decision.
+
 It needs the forecast (wind and temperature), the drop-zone elevation and the rigged payload mass, which a real
 system has from its dropsonde and mission plan: :meth:`reset` takes them from the environment's reset ``info``
-(``forecast_wind``, ``temperature_offset_k``, ``z_ground_msl``, ``target_m``, ``payload_mass_kg``); the
-observation alone is not enough to plan to the ground.
+(``forecast_wind``, ``temperature_offset_k``, ``z_ground_msl``, ``target_m``, ``payload_mass_kg``, and with
+``wind_samples`` the sonde's error model ``forecast_error``); the observation alone is not enough to plan to the
+ground.
 """
 
 from __future__ import annotations
@@ -36,7 +45,7 @@ from chute_env.observation import OBS_INDEX
 from chute_env.params import SystemParams
 from chute_env.simulator import DropSetup, Simulator, payload_state_u
 from chute_env.wind import WindProfile
-from chute_env.wind_estimator import measured_wind_error
+from chute_env.wind_estimator import WindEstimator, measured_wind_error
 
 
 def rollout_step(decision_dt: float, holds) -> float:
@@ -55,12 +64,14 @@ class MPCControl(Controller):
 
     arg_ranges = {"replan_s": (0.1, 600.0), "max_rollouts": (1, 10_000), "physics_dt": (0.01, 1.0),
                   "actuation_cost_m": (0.0, 1e4), "decision_dt": (0.01, 60.0), "wind_filter_s": (0.01, 1e4),
-                  "drive_margin": (0.0, 10.0)}
+                  "drive_margin": (0.0, 10.0), "wind_samples": (0, 64)}
 
     def __init__(self, replan_s: float = 5.0, horizons_s=(5.0, 10.0, 20.0), max_rollouts: int = 40,
                  physics_dt: float = 0.25, actuation_cost_m: float = 2.0, decision_dt: float = 1.0,
-                 wind_filter_s: float = 15.0, drive_margin: float = 1.0, system: SystemParams | None = None) -> None:
+                 wind_filter_s: float = 15.0, drive_margin: float = 1.0, wind_samples: int = 0,
+                 system: SystemParams | None = None) -> None:
         self.replan_s, self.physics_dt, self.actuation_cost_m = replan_s, physics_dt, actuation_cost_m
+        self.samples = int(wind_samples)
         self.decision_dt = decision_dt
         self.alpha = min(1.0, decision_dt / wind_filter_s)
         base = system or SystemParams.default()
@@ -80,7 +91,7 @@ class MPCControl(Controller):
         if self._infos is None or len(self._infos) != n:
             raise ValueError("mpc: reset(infos=...) needs the environment's reset info of every drop "
                              "(forecast_wind, z_ground_msl, target_m)")
-        k = len(self.sequences)
+        k = len(self.sequences) * max(1, self.samples)
         setups = []
         systems: dict = {}
         for info in self._infos:
@@ -97,6 +108,15 @@ class MPCControl(Controller):
         self._sim.reset(setups)
         self._wind_err = np.zeros((n, 2))
         self._targets = np.array([np.asarray(i["target_m"], dtype=float) for i in self._infos])
+        self._estimator = None
+        if self.samples:
+            models = [info.get("forecast_error") for info in self._infos]
+            if any(m is None for m in models) or any(m != models[0] for m in models[1:]):
+                raise ValueError("mpc: wind_samples needs the sonde's error model ('forecast_error') in every reset "
+                                 "info, the same for the whole batch")
+            self._estimator = WindEstimator(**models[0])
+            self._estimator.reset(n)
+            self._z_ground = np.array([float(i["z_ground_msl"]) for i in self._infos])
 
     def _states_from_obs(self, o: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Body-origin states x (N, 13) and riser pressures (N, 4) consistent with the observations."""
@@ -118,22 +138,55 @@ class MPCControl(Controller):
 
     def _rollout(self, o: np.ndarray) -> np.ndarray:
         """Index of the best sequence per drop."""
-        n, k = len(o), len(self.sequences)
+        n, k, m = len(o), len(self.sequences), max(1, self.samples)
         sim = self._sim
         x, pressure = self._states_from_obs(o)
-        sim.restart_drops(range(sim.n), np.repeat(x, k, axis=0), np.repeat(pressure, k, axis=0),
-                          actions=np.repeat(self._prev_action, k))
-        sim.offset_mean_wind(np.repeat(self._wind_err, k, axis=0))
+        sim.restart_drops(range(sim.n), np.repeat(x, k * m, axis=0), np.repeat(pressure, k * m, axis=0),
+                          actions=np.repeat(self._prev_action, k * m))
+        if self.samples:  # (drop, sample, sequence) order: each drop's sequences fly its samples' winds
+            nodes_agl = sim.wind_nodes_msl.reshape(n, m * k, -1)[:, 0] - self._z_ground[:, None]
+            profiles = self._error_profiles(o[:, OBS_INDEX["h_agl"]], nodes_agl)
+            sim.offset_mean_wind(np.repeat(profiles.reshape(n * m, -1, 2), k, axis=0))
+        else:
+            sim.offset_mean_wind(np.repeat(self._wind_err, k, axis=0))
         acts = np.array([a for a, _ in self.sequences])
         hold = np.array([h for _, h in self.sequences])
         while not sim.done.all() and sim.t.max() < sim.max_time_s:
-            t = sim.t.reshape(n, k)
-            cmd = np.where(t < hold[None, :] - 1e-9, acts[None, :], 0).ravel()
+            t = sim.t.reshape(n, m, k)
+            cmd = np.where(t < hold - 1e-9, acts, 0).ravel()
             sim.step(cmd)
         pos, _ = payload_state_u(sim.X, sim.z_payload)
-        miss = np.linalg.norm(pos[:, :2].reshape(n, k, 2) - self._targets[:, None, :], axis=-1)
-        cost = miss + self.actuation_cost_m * sim.actuations.reshape(n, k)
+        miss = np.linalg.norm(pos[:, :2].reshape(n, m, k, 2) - self._targets[:, None, None, :], axis=-1).mean(axis=1)
+        cost = miss + self.actuation_cost_m * sim.actuations.reshape(n, m, k)[:, 0]
         return np.argmin(cost, axis=1)
+
+    def _error_profiles(self, h_agl: np.ndarray, nodes_agl: np.ndarray) -> np.ndarray:
+        """The forecast's error at the wind-table nodes (n, samples, nodes, 2) (m/s) drawn from the estimator's
+        posterior: per axis the bias b and the correlated error r at the present altitude h from their joint
+        Gaussian, then r continued down the nodes as the Gauss-Markov process it is drawn as
+        (r' = a r + sigma sqrt(1 - a^2) w, a = exp(-dh / L)); nodes above h hold the error at h."""
+        est, m = self._estimator, self.samples
+        n, nodes = nodes_agl.shape
+        half = m // 2
+        chol = np.linalg.cholesky(est.p + 1e-12 * np.eye(2))  # (n, 2, 2), shared by the two axes
+        xi = self.rng.standard_normal((n, half, 2, 2))  # [drop, draw, (b, r), axis]
+        dev_now = np.einsum("nij,nkja->nkia", chol, xi)
+        steps = self.rng.standard_normal((n, half, nodes, 2))
+        b, r_mean, r_dev, h_prev = est.x[:, 0], est.x[:, 1].copy(), dev_now[:, :, 1].copy(), h_agl.copy()
+        mean = np.repeat((b + r_mean)[:, None], nodes, axis=1)
+        dev = np.repeat((dev_now[:, :, 0] + r_dev)[:, :, None], nodes, axis=2)
+        for j in range(nodes - 1, -1, -1):  # the nodes ascend: walk down from the top, continuing r below h
+            below = nodes_agl[:, j] < h_agl
+            a = np.where(below, np.exp(-np.maximum(h_prev - nodes_agl[:, j], 0.0) / est.length), 1.0)
+            r_mean = a[:, None] * r_mean
+            r_dev = a[:, None, None] * r_dev + (est.sr * np.sqrt(1.0 - a * a))[:, None, None] * steps[:, :, j]
+            h_prev = np.where(below, nodes_agl[:, j], h_prev)
+            mean[below, j] = (b + r_mean)[below]
+            dev[below, :, j] = (dev_now[:, :, 0] + r_dev)[below]
+        draws = [mean[:, None]] if m % 2 else []
+        if half:
+            draws += [mean[:, None] + dev, mean[:, None] - dev]
+        return np.concatenate(draws, axis=1)
 
     def act_batch(self, obs):
         o = np.asarray(obs, dtype=float)
@@ -143,7 +196,10 @@ class MPCControl(Controller):
             self._prev_action = np.zeros(n, dtype=np.int64)
             self._plan = np.zeros(n, dtype=np.int64)
             self._since = np.full(n, np.inf)  # seconds since each drop's last replan
-        self._wind_err += self.alpha * (measured_wind_error(o) - self._wind_err)
+        if self._estimator is not None:
+            self._estimator.update(o)
+        else:
+            self._wind_err += self.alpha * (measured_wind_error(o) - self._wind_err)
         replan = self._since >= self.replan_s - 1e-9
         if replan.any():
             self._plan = np.where(replan, self._rollout(o), self._plan)

@@ -2,9 +2,13 @@
 ``python -m chute_env.eval.scale_bench [--drops 200] [--chunk 25]``.
 
 One level (``landing``) with the MPC, the project's most expensive controller; the same drops on every executor
-(the rows are checked equal), the wall time of each and the per-task overhead (Ray's wall time minus the
-serial time divided by the workers, over the number of tasks). The serial run uses numba's threads on every core
-(the default); it is also timed on one thread (``serial_one_thread_wall_s``), the baseline a worker process has.
+(the rows are checked equal), the wall time of each and the per-task overhead. The serial run uses numba's threads
+on every core (the default); it is also timed on one thread (``serial_one_thread_wall_s``), the baseline a worker
+process has, since each worker runs the kernels on one thread. The overhead per task is therefore the executor's
+wall time minus the one-thread serial time divided by the workers, times the workers, over the number of tasks:
+what the executor costs beyond perfect division of the one-thread work. ``ideal_speedup`` is that perfect
+division against the default serial run (its wall time x workers / the one-thread wall time): no executor of
+one-thread workers can beat it on this machine.
 """
 
 from __future__ import annotations
@@ -57,7 +61,9 @@ def main() -> None:
         out[f"{kind}_speedup"] = round(out["serial_wall_s"] / out[f"{kind}_wall_s"], 2)
         out[f"{kind}_speedup_vs_one_thread"] = round(out["serial_one_thread_wall_s"] / out[f"{kind}_wall_s"], 2)
         out[f"{kind}_overhead_per_task_s"] = round(
-            (out[f"{kind}_wall_s"] - out["serial_wall_s"] / args.workers) * args.workers / tasks, 3)
+            (out[f"{kind}_wall_s"] - out["serial_one_thread_wall_s"] / args.workers) * args.workers / tasks, 3)
+    out["serial_threads_speedup"] = round(out["serial_one_thread_wall_s"] / out["serial_wall_s"], 2)
+    out["ideal_speedup"] = round(out["serial_wall_s"] * args.workers / out["serial_one_thread_wall_s"], 2)
     print(json.dumps(out, indent=2))
 
 

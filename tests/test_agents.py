@@ -73,6 +73,44 @@ def test_mpc_needs_the_forecast_info():
         ctrl.act_batch(obs[None])
 
 
+def test_robust_mpc_draws_the_wind_errors_the_estimator_predicts():
+    """The sampled error profiles of the robust MPC (wind_samples) have, node by node, the mean and standard
+    deviation of the wind estimator's own prediction below the present altitude (WindEstimator.error_below, in
+    closed form), the antithetic draws average to the mean exactly, and their integral over the remaining descent
+    (the drift they add) has the mean and spread of WindEstimator.drift_correction, which integrates the
+    Gauss-Markov model analytically: the draws are correlated in altitude as the forecast error is."""
+    from scipy.integrate import trapezoid
+
+    from chute_env.agents.mpc import MPCControl
+    from chute_env.observation import OBS_INDEX
+    from chute_env.wind_estimator import WindEstimator
+
+    env = gym.make("chute_env/Landing-v0")
+    obs, info = env.reset(seed=1)
+    ctrl = MPCControl(wind_samples=4000)  # far more draws than a flight uses (make_controller allows 64)
+    ctrl.reset(seed=1, infos=[info])
+    est = ctrl._estimator = WindEstimator(**info["forecast_error"])
+    est.reset(1)
+    for _ in range(100):  # errors measured at one altitude: b + r known there, b and r apart not
+        est.update(obs[None], z=np.array([[1.5, -0.5]]))
+    h = float(obs[OBS_INDEX["h_agl"]])
+    nodes = np.linspace(0.0, h, 301)[None]
+    prof = ctrl._error_profiles(np.array([h]), nodes)
+    assert prof.shape == (1, 4000, 301, 2)
+    mean, std = est.error_below(nodes)
+    np.testing.assert_allclose(prof[0].mean(axis=0), mean[0], atol=1e-9)  # antithetic: exact
+    np.testing.assert_allclose(prof[0].std(axis=0), np.repeat(std[0][:, None], 2, axis=1), rtol=0.06)
+    assert std[0, 0] > 1.5 * std[0, -1]  # the part not yet met grows with depth
+    drift = trapezoid(prof[0], nodes[0], axis=1)  # (draws, 2), m at a descent rate of 1 m/s
+    d_mean, d_std = est.drift_correction(np.array([1.0]))
+    np.testing.assert_allclose(drift.mean(axis=0), d_mean[0], rtol=1e-3, atol=1e-6)
+    np.testing.assert_allclose(drift.std(axis=0), d_std[0], rtol=0.06)
+    with pytest.raises(ValueError, match="forecast_error"):
+        bare = make_controller("mpc", wind_samples=2)
+        bare.reset(seed=0, infos=[{k: v for k, v in info.items() if k != "forecast_error"}])
+        bare.act_batch(obs[None])
+
+
 def test_sb3_loader_refuses_untrusted_files(tmp_path):
     sb3 = pytest.importorskip("stable_baselines3")
     env = gym.make("chute_env/LandingCalm-v0")
