@@ -23,6 +23,9 @@ the Gauss-Markov error still to come, at the wind table's 10 m nodes), and score
 draws are antithetic (the mean profile plus and minus each deviation; an odd K also flies the mean profile itself,
 so K = 1 plans with the filter's mean profile alone) and common to all sequences of a drop, so the sequences are
 compared on the same winds. Compute grows with K: K x ``max_rollouts`` rollouts per drop and decision.
+``wind_measurement_std_mps`` is the filter's sqrt R. Measured on development seeds (docs/guidance.md), neither
+the filter's mean profile nor the sampled profiles planned better than the low-passed error, so K = 0 stays the
+default.
 
 It needs the forecast (wind and temperature), the drop-zone elevation and the rigged payload mass, which a real
 system has from its dropsonde and mission plan: :meth:`reset` takes them from the environment's reset ``info``
@@ -45,7 +48,7 @@ from chute_env.observation import OBS_INDEX
 from chute_env.params import SystemParams
 from chute_env.simulator import DropSetup, Simulator, payload_state_u
 from chute_env.wind import WindProfile
-from chute_env.wind_estimator import WindEstimator, measured_wind_error
+from chute_env.wind_estimator import MEASUREMENT_STD_MPS, WindEstimator, measured_wind_error
 
 
 def rollout_step(decision_dt: float, holds) -> float:
@@ -64,14 +67,15 @@ class MPCControl(Controller):
 
     arg_ranges = {"replan_s": (0.1, 600.0), "max_rollouts": (1, 10_000), "physics_dt": (0.01, 1.0),
                   "actuation_cost_m": (0.0, 1e4), "decision_dt": (0.01, 60.0), "wind_filter_s": (0.01, 1e4),
-                  "drive_margin": (0.0, 10.0), "wind_samples": (0, 64)}
+                  "drive_margin": (0.0, 10.0), "wind_samples": (0, 64),
+                  "wind_measurement_std_mps": (0.01, 100.0)}
 
     def __init__(self, replan_s: float = 5.0, horizons_s=(5.0, 10.0, 20.0), max_rollouts: int = 40,
                  physics_dt: float = 0.25, actuation_cost_m: float = 2.0, decision_dt: float = 1.0,
                  wind_filter_s: float = 15.0, drive_margin: float = 1.0, wind_samples: int = 0,
-                 system: SystemParams | None = None) -> None:
+                 wind_measurement_std_mps: float = MEASUREMENT_STD_MPS, system: SystemParams | None = None) -> None:
         self.replan_s, self.physics_dt, self.actuation_cost_m = replan_s, physics_dt, actuation_cost_m
-        self.samples = int(wind_samples)
+        self.samples, self.measurement_std = int(wind_samples), float(wind_measurement_std_mps)
         self.decision_dt = decision_dt
         self.alpha = min(1.0, decision_dt / wind_filter_s)
         base = system or SystemParams.default()
@@ -114,7 +118,7 @@ class MPCControl(Controller):
             if any(m is None for m in models) or any(m != models[0] for m in models[1:]):
                 raise ValueError("mpc: wind_samples needs the sonde's error model ('forecast_error') in every reset "
                                  "info, the same for the whole batch")
-            self._estimator = WindEstimator(**models[0])
+            self._estimator = WindEstimator(**models[0], measurement_std_mps=self.measurement_std)
             self._estimator.reset(n)
             self._z_ground = np.array([float(i["z_ground_msl"]) for i in self._infos])
 
