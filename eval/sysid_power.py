@@ -10,8 +10,11 @@ excited, at the chosen turbulence, seeds fixed in advance. Each goes through ``c
 effect. Reported per effect and size: how often it was named, and what else was claimed. The detectable size is the
 smallest size named in at least ``--rate`` of the campaigns, and the ones above it too.
 
-The answer holds for this design (drop count, excitation, turbulence, sensors). A user's campaign that differs
-needs its own run: ``--scenario`` takes any scenario with the same fields.
+The answer holds for this design (drop count, excitation, turbulence, sensors). ``--drops 3,6,10`` tries several
+drop counts (``--uncontrolled`` of each flown with neutral risers, the rest excited) and ``--detect SIZE``
+recommends the smallest of them whose detectable size is at most SIZE: the campaign to fly for an effect of that
+size at that turbulence. A user's campaign that differs otherwise needs its own run: ``--scenario`` takes any
+scenario with the same fields.
 """
 
 from __future__ import annotations
@@ -59,38 +62,61 @@ def sized_values(name: str, size: float) -> dict[str, float]:
 
 def power_task(job: tuple) -> dict:
     """One campaign of one effect at one size, as a task for any executor (chute_env.executor)."""
-    name, size, seed, method, turbulence, scenario_name = job
+    name, size, seed, method, turbulence, scenario_name, drops, uncontrolled = job
     with tempfile.TemporaryDirectory() as tmp:
         scenario = load_scenario(scenario_name, {"turbulence": {"intensity_scale": turbulence}})
-        row = run_case(name, seed, Path(tmp), scenario, method, values={name: sized_values(name, size)})
+        row = run_case(name, seed, Path(tmp), scenario, method, values={name: sized_values(name, size)},
+                       drops=drops, uncontrolled=uncontrolled)
     return row | {"size": size}
 
 
-def summarize(rows: list[dict], rate: float) -> dict:
-    """Per effect: per size the campaigns, how many named it, what was claimed; and the detectable size (None if
-    no size tried reaches ``rate``)."""
+def _detectable(name: str, rows: list[dict], rate: float) -> dict:
+    sizes = sorted({r["size"] for r in rows})
+    per = []
+    for s in sizes:
+        rs = [r for r in rows if r["size"] == s]
+        per.append({"size": s, "params": sized_values(name, s), "campaigns": len(rs),
+                    "named": sum(r["named"] for r in rs), "claimed": [r["claimed"] for r in rs]})
+    ok = [p["named"] >= rate * p["campaigns"] for p in per]
+    first = next((k for k in range(len(per)) if all(ok[k:])), None)
+    return {"sizes": per, "detectable_size": None if first is None else per[first]["size"]}
+
+
+def summarize(rows: list[dict], rate: float, detect: float | None = None) -> dict:
+    """Per effect: per size the campaigns, how many named it, what was claimed, and the detectable size (None if
+    no size tried reaches ``rate``), of the first drop count tried; ``designs``: the same per drop count tried
+    (rows without ``drops`` are the six-drop design); with ``detect``, ``recommended_drops``: the fewest drops
+    whose detectable size is at most ``detect`` (None if no design tried detects it)."""
     out = {}
     for name in dict.fromkeys(r["case"] for r in rows):
-        sizes = sorted({r["size"] for r in rows if r["case"] == name})
-        per = []
-        for s in sizes:
-            rs = [r for r in rows if r["case"] == name and r["size"] == s]
-            per.append({"size": s, "params": sized_values(name, s), "campaigns": len(rs),
-                        "named": sum(r["named"] for r in rs), "claimed": [r["claimed"] for r in rs]})
-        ok = [p["named"] >= rate * p["campaigns"] for p in per]
-        first = next((k for k in range(len(per)) if all(ok[k:])), None)
-        out[name] = {"sizes": per, "detectable_size": None if first is None else per[first]["size"]}
+        mine = [r for r in rows if r["case"] == name]
+        counts = list(dict.fromkeys(r.get("drops", 6) for r in mine))
+        designs = [{"drops": d, **_detectable(name, [r for r in mine if r.get("drops", 6) == d], rate)}
+                   for d in counts]
+        out[name] = {k: designs[0][k] for k in ("sizes", "detectable_size")} | {"designs": designs}
+        if detect is not None:
+            fit = sorted(d["drops"] for d in designs if d["detectable_size"] is not None
+                         and d["detectable_size"] <= detect)
+            out[name]["recommended_drops"] = fit[0] if fit else None
     return out
 
 
-def markdown(summary: dict, rate: float) -> str:
+def markdown(summary: dict, rate: float, detect: float | None = None) -> str:
     lines = [f"Detectable: named in at least {rate:.0%} of the campaigns at that size and every larger one tried.", "",
-             "| effect | size | parameters | named | detectable size |", "|---|---|---|---|---|"]
+             "| effect | drops | size | parameters | named | detectable size |", "|---|---|---|---|---|---|"]
     for name, s in summary.items():
-        for p in s["sizes"]:
-            params = ", ".join(f"{k}={v:.3g}" for k, v in p["params"].items())
-            lines.append(f"| {name} | {p['size']:g} | {params} | {p['named']}/{p['campaigns']} | "
-                         f"{s['detectable_size'] if s['detectable_size'] is not None else 'above the sizes tried'} |")
+        for d in s["designs"]:
+            found = d["detectable_size"] if d["detectable_size"] is not None else "above the sizes tried"
+            for p in d["sizes"]:
+                params = ", ".join(f"{k}={v:.3g}" for k, v in p["params"].items())
+                lines.append(f"| {name} | {d['drops']} | {p['size']:g} | {params} | {p['named']}/{p['campaigns']} | "
+                             f"{found} |")
+    if detect is not None:
+        lines.append("")
+        for name, s in summary.items():
+            best = s["recommended_drops"]
+            lines.append(f"- {name} at size {detect:g}: " + (f"fly {best} drops" if best is not None else
+                                                             "no design tried detects it; try more drops"))
     return "\n".join(lines) + "\n"
 
 
@@ -104,6 +130,10 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", type=int_at_least(1), default=3, help="campaigns per effect and size")
     ap.add_argument("--first-seed", type=int_at_least(0), default=3000)
     ap.add_argument("--rate", type=float, default=0.8, help="the share of campaigns that must name the effect")
+    ap.add_argument("--drops", default="6", help="comma-separated drop counts per campaign (2-10)")
+    ap.add_argument("--uncontrolled", type=int_at_least(0), default=2,
+                    help="drops of each campaign flown with neutral risers (the others excited)")
+    ap.add_argument("--detect", type=float_in(0.0, 100.0), help="recommend the fewest drops that detect this size")
     ap.add_argument("--method", choices=("output-error", "filter-error"), default="output-error")
     ap.add_argument("--turbulence", type=float_in(0.0, 5.0), default=0.3,
                     help="fraction of the MIL-spec light intensity (the scenario's intensity_scale, 0-5)")
@@ -121,16 +151,23 @@ def main(argv=None) -> int:
         ap.error(str(exc))
     if not 0.0 < args.rate <= 1.0:
         ap.error(f"--rate {args.rate}: allowed (0, 1]")
-    jobs = [(n, s, args.first_seed + k, args.method, args.turbulence, args.scenario)
-            for n in names for s in sizes for k in range(args.seeds)]
+    try:
+        counts = [int(x) for x in args.drops.split(",")]
+    except ValueError:
+        ap.error(f"--drops {args.drops!r}: allowed comma-separated integers 2-10")
+    if any(not 2 <= d <= 10 for d in counts) or args.uncontrolled >= min(counts):
+        ap.error(f"--drops {args.drops} with --uncontrolled {args.uncontrolled}: allowed drop counts 2-10, each "
+                 f"above --uncontrolled")
+    jobs = [(n, s, args.first_seed + k, args.method, args.turbulence, args.scenario, d, args.uncontrolled)
+            for n in names for d in counts for s in sizes for k in range(args.seeds)]
     with make_cli_executor(args) as executor:
         rows = executor.map(power_task, jobs, progress_printer("sysid power (campaigns)"))
-    summary = summarize(rows, args.rate)
+    summary = summarize(rows, args.rate, args.detect)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     atomic_write(out / "power.json", json.dumps({"rows": rows, "summary": summary}, indent=2) + "\n")
-    atomic_write(out / "power.md", markdown(summary, args.rate))
-    print(markdown(summary, args.rate))
+    atomic_write(out / "power.md", markdown(summary, args.rate, args.detect))
+    print(markdown(summary, args.rate, args.detect))
     return 0
 
 

@@ -52,10 +52,16 @@ USER_MODULE = Path(__file__).resolve().parents[1] / "examples" / "user_effects.p
 LIBRARY = tuple(EFFECTS)  # the candidates: the package's library, before any user module registers
 
 
-def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-error", values=None) -> dict:
+def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-error", values=None, *,
+             drops: int = 6, uncontrolled: int = 2) -> dict:
     """One campaign: ``case`` is 'none', a library effect, 'A+B' (two at once) or 'user:NAME' (an effect given
     to synth-drop only, never to the candidates); identified by ``method`` (output-error or filter-error). The
-    effects' parameters are drawn from :data:`DRAWS`, or given per effect name in ``values``."""
+    effects' parameters are drawn from :data:`DRAWS`, or given per effect name in ``values``. The campaign has
+    ``drops`` drops (2-10; their seeds are seed * 10 + k), the first ``uncontrolled`` of them flown with neutral
+    risers and the others with the ``excite`` input."""
+    if not (2 <= drops <= 10 and 0 <= uncontrolled < drops):
+        raise ValueError(f"run_case: drops = {drops}, uncontrolled = {uncontrolled}; allowed 2 <= drops <= 10 and "
+                         f"0 <= uncontrolled < drops")
     rng = np.random.default_rng(seed)
     names = [] if case == "none" else case.removeprefix("user:").split("+")
     effects = []
@@ -69,8 +75,8 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
     # the sonde's temperature, and it counts as named when the report says it was measured and every drop's offset
     # is within 3 standard errors (or 1 K) of the truth.
     hot = "temperature_offset" in names
-    paths = write_campaign(folder, scenario, [seed * 10 + k for k in range(6)], effects=tuple(effects),
-                           sensors=SensorConfig(sonde_temperature=True) if hot else None)
+    paths = write_campaign(folder, scenario, [seed * 10 + k for k in range(drops)], uncontrolled=uncontrolled,
+                           effects=tuple(effects), sensors=SensorConfig(sonde_temperature=True) if hot else None)
     t0 = time.perf_counter()
     rep = public(run_sysid([folder], candidates=LIBRARY, method=method))
     wall = time.perf_counter() - t0
@@ -88,7 +94,7 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
     m = rep["metrics"]
     k_true = scenario.system.aero.k_cd0
     lo, hi = rep["factors"]["k_cd0"]["ci95"]
-    return {"case": case, "seed": seed, "method": method,
+    return {"case": case, "seed": seed, "method": method, "drops": drops, "uncontrolled": uncontrolled,
             "k_cd0": {"true": k_true, "value": rep["factors"]["k_cd0"]["value"], "ci95": [lo, hi],
                       "inside": bool(lo <= k_true <= hi)},
             "injected": {e.name: v for e, v in effects}, "claimed": sorted(claimed),

@@ -330,7 +330,7 @@ def test_an_effect_can_act_on_the_sensors(tmp_path):
 def test_power_sizes_scale_from_no_effect_to_full_and_the_detectable_size_is_the_lowest_that_holds():
     """eval.sysid_power: size 0 is the effect's null, 1 its full size, 2 twice as far (clipped to the bounds); the
     detectable size is the smallest from which every larger size tried is named often enough."""
-    from chute_env.eval.sysid_power import FULL, NULL, sized_values, summarize
+    from chute_env.eval.sysid_power import FULL, NULL, markdown, sized_values, summarize
 
     for name in FULL:
         assert EFFECTS[name].values(NULL[name] | {k: v for k, v in FULL[name].items() if k not in NULL[name]}) \
@@ -347,3 +347,13 @@ def test_power_sizes_scale_from_no_effect_to_full_and_the_detectable_size_is_the
     assert summarize(rows, 0.6)["breathing"]["detectable_size"] == 0.5
     assert summarize(rows, 0.9)["breathing"]["detectable_size"] == 2.0
     assert summarize(rows[:3], 0.9)["breathing"]["detectable_size"] is None
+    # several drop counts: a detectable size per design, and the fewest drops that detect a given size
+    rows = [{"case": "breathing", "size": s, "named": n, "claimed": [], "drops": d}
+            for d, per in ((3, {0.5: [0, 0, 1], 1.0: [1, 1, 1]}), (6, {0.5: [1, 1, 1], 1.0: [1, 1, 1]}))
+            for s, named in per.items() for n in named]
+    summary = summarize(rows, 0.8, detect=0.5)["breathing"]
+    assert [(d["drops"], d["detectable_size"]) for d in summary["designs"]] == [(3, 1.0), (6, 0.5)]
+    assert summary["recommended_drops"] == 6
+    assert summarize(rows, 0.8, detect=1.0)["breathing"]["recommended_drops"] == 3
+    assert summarize(rows, 0.8, detect=0.25)["breathing"]["recommended_drops"] is None
+    assert "breathing at size 0.5: fly 6 drops" in markdown(summarize(rows, 0.8, detect=0.5), 0.8, 0.5)
