@@ -22,8 +22,8 @@ present altitude drawn from the filter's posterior (the bias and the altitude-co
 the Gauss-Markov error still to come, at the wind table's 10 m nodes), and scored by its mean miss over them. The
 draws are antithetic (the mean profile plus and minus each deviation; an odd K also flies the mean profile itself,
 so K = 1 plans with the filter's mean profile alone) and common to all sequences of a drop, so the sequences are
-compared on the same winds. Compute grows with K: K x ``max_rollouts`` rollouts per drop and decision.
-``wind_measurement_std_mps`` is the filter's sqrt R. Measured on development seeds (docs/guidance.md), neither
+compared on the same winds. Compute grows with K: K rollouts per sequence (25 sequences by default) per drop and
+replan. ``wind_measurement_std_mps`` is the filter's sqrt R. Measured on development seeds (docs/guidance.md), neither
 the filter's mean profile nor the sampled profiles planned better than the low-passed error, so K = 0 stays the
 default.
 
