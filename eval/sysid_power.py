@@ -116,7 +116,7 @@ def markdown(summary: dict, rate: float, detect: float | None = None) -> str:
         for name, s in summary.items():
             best = s["recommended_drops"]
             lines.append(f"- {name} at size {detect:g}: " + (f"fly {best} drops" if best is not None else
-                                                             "no design tried detects it; try more drops"))
+                                                             "no design tried detects it: more drops or another input"))
     return "\n".join(lines) + "\n"
 
 
