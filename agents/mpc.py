@@ -112,6 +112,7 @@ class MPCControl(Controller):
         self._sim.reset(setups)
         self._wind_err = np.zeros((n, 2))
         self._targets = np.array([np.asarray(i["target_m"], dtype=float) for i in self._infos])
+        self._z_ground = np.array([float(i["z_ground_msl"]) for i in self._infos])
         self._estimator = None
         if self.samples:
             models = [info.get("forecast_error") for info in self._infos]
@@ -120,7 +121,6 @@ class MPCControl(Controller):
                                  "info, the same for the whole batch")
             self._estimator = WindEstimator(**models[0], measurement_std_mps=self.measurement_std)
             self._estimator.reset(n)
-            self._z_ground = np.array([float(i["z_ground_msl"]) for i in self._infos])
 
     def _states_from_obs(self, o: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Body-origin states x (N, 13) and riser pressures (N, 4) consistent with the observations."""
@@ -132,7 +132,7 @@ class MPCControl(Controller):
         arm_b = np.zeros((n, 3))
         arm_b[:, 2] = self.z4
         p_pl = np.column_stack([o[:, 0] + self._targets[:, 0], o[:, 1] + self._targets[:, 1],
-                                o[:, 2] + np.array([float(i["z_ground_msl"]) for i in self._infos])])
+                                o[:, 2] + self._z_ground])
         p_o = p_pl - np.einsum("nij,nj->ni", r, arm_b)
         v_pl_b = np.einsum("nji,nj->ni", r, o[:, 3:6].astype(float))
         v_o_b = v_pl_b - np.cross(omega, arm_b)
@@ -179,8 +179,10 @@ class MPCControl(Controller):
         b, r_mean, r_dev, h_prev = est.x[:, 0], est.x[:, 1].copy(), dev_now[:, :, 1].copy(), h_agl.copy()
         mean = np.repeat((b + r_mean)[:, None], nodes, axis=1)
         dev = np.repeat((dev_now[:, :, 0] + r_dev)[:, :, None], nodes, axis=2)
-        for j in range(nodes - 1, -1, -1):  # the nodes ascend: walk down from the top, continuing r below h
-            below = nodes_agl[:, j] < h_agl
+        below_h = nodes_agl < h_agl[:, None]
+        top = int(np.flatnonzero(below_h.any(axis=0)).max(initial=-1))  # above every drop the walk changes nothing
+        for j in range(top, -1, -1):  # the nodes ascend: walk down from the highest below a drop, continuing r
+            below = below_h[:, j]
             a = np.where(below, np.exp(-np.maximum(h_prev - nodes_agl[:, j], 0.0) / est.length), 1.0)
             r_mean = a[:, None] * r_mean
             r_dev = a[:, None, None] * r_dev + (est.sr * np.sqrt(1.0 - a * a))[:, None, None] * steps[:, :, j]
