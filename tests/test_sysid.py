@@ -357,3 +357,66 @@ def test_power_sizes_scale_from_no_effect_to_full_and_the_detectable_size_is_the
     assert summarize(rows, 0.8, detect=1.0)["breathing"]["recommended_drops"] == 3
     assert summarize(rows, 0.8, detect=0.25)["breathing"]["recommended_drops"] is None
     assert "breathing at size 0.5: fly 6 drops" in markdown(summarize(rows, 0.8, detect=0.5), 0.8, 0.5)
+
+
+def test_the_split_holds_out_drops_of_each_input_kind(monkeypatch):
+    """An effect may show under one input only (an unstable canopy's trim swing, in uncontrolled drops), so each
+    kind flown twice or more is judged on held-out drops of its own: every third of a kind, else its last."""
+    from types import SimpleNamespace
+
+    from chute_env.sysid import fit as fitmod
+    from chute_env.sysid.pipeline import split
+
+    monkeypatch.setattr(fitmod, "wind_basis", lambda f: None)
+
+    def held(kinds):
+        flights = [SimpleNamespace(name=f"drop_{k:02d}", controlled=c == "x") for k, c in enumerate(kinds)]
+        return split(flights).heldout_names
+
+    assert held("uuxxxx") == ["drop_01", "drop_04"]  # the study's design: one of each kind, not two excited
+    assert held("uxxxxxx") == ["drop_03", "drop_06"]  # a single uncontrolled drop stays in the fit
+    assert held("uuuxxx") == ["drop_02", "drop_05"]
+    assert held("ux") == ["drop_01"] and held("uu") == ["drop_01"]
+
+
+def test_a_channel_or_drop_made_significantly_worse_vetoes_a_claim():
+    """The variance-ratio test on held-out costs: a tenfold rise of a channel on 100 effective samples is
+    significant, a 40 % rise on 10 is not; a drop is tested at its Welch-Satterthwaite count. A significant rise
+    makes an otherwise sufficient candidate no claim, and so does an effect that makes worse a drop it acts on, or
+    whose held-out gain is mostly the other parameters' refit; a drop it does not act on (a control effect, an
+    uncontrolled drop) neither counts for nor against it."""
+    from chute_env.sysid.pipeline import WORSE_P, claimable, worse_p
+
+    def costs(r, x, tilt, drops):
+        return {"r": r, "x": x, "tilt": tilt, "_n_eff": {"r": 100.0, "x": 10.0, "tilt": 5.0},
+                "_per_drop": drops, "_per_drop_n_eff": [400.0, 400.0], "_names": ["drop_01", "drop_04"]}
+
+    ref = costs(1.0, 1.0, 1.0, [1.0, 1.0])
+    assert worse_p(costs(0.5, 1.0, 0.1, [0.9, 0.9]), ref) == (1.0, None)
+    p, where = worse_p(costs(10.0, 1.4, 0.1, [0.9, 0.9]), ref)
+    assert where == "r" and p < 1e-6
+    p, where = worse_p(costs(1.0, 1.4, 0.1, [0.9, 0.9]), ref)
+    assert where == "x" and 0.1 < p < 0.5
+    p, where = worse_p(costs(1.0, 1.0, 0.1, [1.5, 0.9]), ref)
+    assert where == "drop_01" and p < 1e-4
+    good = {"err_channel_max": 0.9, "err_heldout": 0.4, "err_direct_by_drop": [0.2, 0.4], "f_p": 1e-9,
+            "worse_p": 0.3, "direct_share": 1.1}
+    assert claimable(good) and not claimable(good | {"worse_p": WORSE_P / 2})
+    assert claimable(good | {"err_direct_by_drop": [0.0, 0.4]})
+    assert not claimable(good | {"err_direct_by_drop": [-0.01, 0.4]})
+    assert not claimable(good | {"err_direct_by_drop": [0.0, 0.0]})
+    assert not claimable(good | {"direct_share": 0.2})  # the gain is the refit's, not the effect's
+
+
+def test_jackknife_intervals_take_students_t_at_n_minus_one():
+    """Four fitting drops give a jackknife of 3 degrees of freedom: the 95 % half-width is 3.18 standard errors,
+    not 1.96; asymptotic errors (infinite dof) keep 1.96; the interval is clipped to the bounds."""
+    from chute_env.sysid.fit import FitResult, Structure
+
+    s = Structure.base({"k_cd0": 1.2, "k_cda": 1.0, "k_cm": 0.5}, free=("k_cd0", "k_cda"))
+    r = FitResult(s, 1.0, np.array([0.01, 10.0]), 100.0, dof=np.array([3.0, np.inf]))
+    (lo, hi), (lo2, hi2) = r.ci95()
+    assert (hi - lo) / 2 == pytest.approx(3.182 * 0.01, rel=1e-3)
+    bounds_lo, bounds_hi = s.bounds()
+    assert (lo2, hi2) == (max(bounds_lo[1], 1.0 - 19.6), min(bounds_hi[1], 1.0 + 19.6))
+    assert FitResult(s, 1.0, np.array([0.01, 0.01]), 100.0).ci95()[0][1] == pytest.approx(1.2 + 0.0196)

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import optimize
+from scipy import optimize, stats
 
 from chute_env.effects import Effect
 from chute_env.sysid.filter_error import NoiseModel, innovations, translational_errors
@@ -125,15 +125,25 @@ class Dataset:
 
 @dataclass
 class FitResult:
+    """A fit: the structure at the optimum, its cost, the free parameters' standard errors ``se`` and the degrees
+    of freedom ``dof`` of each (infinite for the asymptotic errors; n - 1 where a delete-one-drop jackknife of n
+    drops sets it)."""
+
     structure: Structure
     cost: float
     se: np.ndarray
     n_eff: float
+    dof: np.ndarray | None = None
 
     def ci95(self) -> list[tuple[float, float]]:
+        """95 % intervals, clipped to the bounds: Student's t quantile at ``dof`` (Miller 1974: a jackknife's
+        error of n pseudo-values has n - 1 degrees of freedom; with four fitting drops the quantile is 3.18, not
+        1.96)."""
         lo, hi = self.structure.bounds()
         th = self.structure.theta()
-        return [(float(max(lo[j], th[j] - 1.96 * self.se[j])), float(min(hi[j], th[j] + 1.96 * self.se[j])))
+        dof = np.full(len(th), math.inf) if self.dof is None else np.asarray(self.dof, dtype=float)
+        q = np.where(np.isfinite(dof), stats.t.ppf(0.975, np.where(np.isfinite(dof), dof, 1.0)), stats.norm.ppf(0.975))
+        return [(float(max(lo[j], th[j] - q[j] * self.se[j])), float(min(hi[j], th[j] + q[j] * self.se[j])))
                 for j in range(len(th))]
 
 

@@ -59,6 +59,9 @@ ERR_MIN = 0.3  # held-out cost reduction in the channel the candidate helps most
 ERR_TOTAL_CLAIM = 0.05  # ... or over all channels together
 ERR_TOTAL_MIN = 0.01  # and the held-out cost over all channels must fall at least this much
 F_P = 1e-3
+WORSE_P = 0.01  # a held-out channel or drop whose cost rises with a variance-ratio p below this vetoes the claim
+DIRECT_SHARE = 0.5  # the share of the held-out gain that must be the effect's own, not the other parameters' refit
+ACTS = 1e-6  # relative change of a held-out drop's cost when the effect is switched off: below it, it does not act
 MAX_EFFECTS = 3
 HOLDOUT_TIME_FRACTION = 0.4
 XCORR_FACTOR = 1.5  # an input cross-correlation counts when it exceeds this many 99 % bands
@@ -119,18 +122,26 @@ def align_clocks(flights: list[Flight]) -> dict[str, dict]:
 
 
 def split(flights: list[Flight]) -> Split:
-    """Every third drop (sorted by name) is held out; a single drop is split in time instead: its last
-    ``HOLDOUT_TIME_FRACTION`` is replayed on its own from the measured state at the cut, so no error of the
-    fitted part carries over into the held-out part."""
+    """Every third drop (sorted by name) of each input kind, uncontrolled and controlled, is held out, and the last
+    of a kind with two or more drops when that picks none of it; so both kinds are judged where both were flown.
+    An effect may show under one input only: an unstable canopy's swing to its trim angle shows in the tilt of
+    uncontrolled drops and hides under the riser pulls' own tilt, and a campaign judged on controlled drops alone
+    could not see it. A single drop is split in time instead: its last ``HOLDOUT_TIME_FRACTION`` is replayed on
+    its own from the measured state at the cut, so no error of the fitted part carries over into the held-out
+    part."""
     if len(flights) == 1:
         f = flights[0]
         cut = int(np.searchsorted(f.t, f.t[0] + (1.0 - HOLDOUT_TIME_FRACTION) * (f.t[-1] - f.t[0])))
         first = f.segment(0, cut, f"{f.name}_t0-{f.t[cut]:.0f}s")
         last = f.segment(cut, len(f.t), f"{f.name}_t{f.t[cut]:.0f}-{f.t[-1]:.0f}s")
         return Split(Dataset([first]), Dataset([last]), [first.name], [last.name], True)
-    idx = list(range(len(flights)))
-    held = [i for i in idx if i % 3 == 2] or [idx[-1]]
-    fit = [i for i in idx if i not in held]
+    held = []
+    for controlled in (False, True):
+        kind = [i for i, f in enumerate(flights) if f.controlled == controlled]
+        if len(kind) >= 2:
+            held += [i for j, i in enumerate(kind) if j % 3 == 2] or [kind[-1]]
+    held = sorted(held) or [len(flights) - 1]
+    fit = [i for i in range(len(flights)) if i not in held]
     return Split(Dataset([flights[i] for i in fit]), Dataset([flights[i] for i in held]),
                  [flights[i].name for i in fit], [flights[i].name for i in held], False)
 
@@ -168,11 +179,17 @@ def f_test(j0: float, j1: float, p_extra: int, n_eff: float, p_total: int) -> fl
 
 def claimable(r: dict) -> bool:
     """The held-out evidence suffices: the cost falls by ``ERR_MIN`` in the candidate's best channel or by
-    ``ERR_TOTAL_CLAIM`` over all channels, by at least ``ERR_TOTAL_MIN`` overall, and in every held-out drop, and
-    in every held-out drop the effect itself lowers the cost (switching it off there raises it)."""
+    ``ERR_TOTAL_CLAIM`` over all channels, and by at least ``ERR_TOTAL_MIN`` overall; in every held-out drop the
+    effect acts on (switching it off there changes the cost by more than ``ACTS``), and in one at least, the effect
+    itself lowers the cost; at least ``DIRECT_SHARE`` of the held-out gain is the effect's own (switching it off
+    on the held-out drops gives back that much of it), not the refit of the other parameters; and no held-out
+    channel or drop gets significantly worse (:func:`worse_p` at least ``WORSE_P``). A control effect does not act
+    on an uncontrolled drop, and the refitted k_CD0 may cost such a drop a little: that is no evidence against the
+    effect, a significant rise is."""
+    acting = [d for d in r["err_direct_by_drop"] if abs(d) > ACTS]
     return ((r["err_channel_max"] >= ERR_MIN or r["err_heldout"] >= ERR_TOTAL_CLAIM)
-            and r["err_heldout"] >= ERR_TOTAL_MIN and min(r["err_heldout_by_drop"]) > 0.0
-            and min(r["err_direct_by_drop"]) > 0.0 and r["f_p"] <= F_P)
+            and r["err_heldout"] >= ERR_TOTAL_MIN and bool(acting) and min(acting) > 0.0
+            and r["direct_share"] >= DIRECT_SHARE and r["f_p"] <= F_P and r["worse_p"] >= WORSE_P)
 
 
 def score(r: dict) -> float:
@@ -217,11 +234,40 @@ def null_reference(sp: Split, current: Structure, k_cd0_prior: float) -> tuple[f
 
 
 def _heldout_costs(sp: Split, structure: Structure) -> dict:
-    """Held-out channel costs, plus each held-out drop's total under "_per_drop"."""
+    """Held-out channel costs, plus each held-out drop's total under "_per_drop" and each channel's effective
+    sample count (:func:`chute_env.sysid.fit.effective_samples`, summed over the drops) under "_n_eff"."""
     rows = sp.heldout.residual_sets([structure])[0]
     out = channel_costs(rows, sp.heldout.scales)
-    out["_per_drop"] = [sum(channel_costs([r], sp.heldout.scales).values()) for r in rows]
+    per = [channel_costs([r], sp.heldout.scales) for r in rows]
+    n_eff = [{c: fitmod.effective_samples(r[c][np.isfinite(r[c])]) for c in cc}
+             for r, cc in zip(rows, per, strict=True)]
+    out["_per_drop"] = [sum(cc.values()) for cc in per]
+    out["_n_eff"] = {c: sum(ne.get(c, 0.0) for ne in n_eff) for c in out if not c.startswith("_")}
+    # A drop's cost sums channels of different colour: Welch-Satterthwaite's degrees of freedom of the sum.
+    out["_per_drop_n_eff"] = [sum(cc.values()) ** 2 / max(sum(j * j / max(ne[c], 1.0) for c, j in cc.items()), 1e-300)
+                              for cc, ne in zip(per, n_eff, strict=True)]
+    out["_names"] = list(sp.heldout_names)
     return out
+
+
+def _rise_p(j: float, j0: float, n: float) -> float:
+    return float(stats.f.sf(j / j0, max(n, 1.0), max(n, 1.0))) if j0 > 0.0 and j > j0 else 1.0
+
+
+def worse_p(ho: dict, ho0: dict) -> tuple[float, str | None]:
+    """(p, where): the smallest one-sided variance-ratio F-test p-value among the held-out channels and drops whose
+    cost rises from ``ho0`` (the reference) to ``ho`` (the candidate), both degrees of freedom the reference's
+    effective sample count (a channel's, or a drop's by Welch-Satterthwaite over its channels); (1.0, None) when
+    nothing rises. A fitted effect that explains its own channel but makes another significantly worse is a wrong
+    structure, not a find (the issue's rule: a claim that makes any channel significantly worse is no claim).
+    Approximate: the two residuals are of the same drops, and the effective count is the first-order correction
+    for their colour."""
+    tests = [(_rise_p(ho.get(c, 0.0), j0, ho0["_n_eff"].get(c, 1.0)), c) for c, j0 in ho0.items()
+             if not c.startswith("_")]
+    tests += [(_rise_p(j, j0, n), name) for j, j0, n, name in
+              zip(ho["_per_drop"], ho0["_per_drop"], ho0["_per_drop_n_eff"], ho0["_names"], strict=True)]
+    rising = [t for t in tests if t[0] < 1.0]
+    return min(rising, key=lambda t: t[0]) if rising else (1.0, None)
 
 
 def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: dict, k_cd0_prior: float) -> dict:
@@ -238,11 +284,15 @@ def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: 
     # drop's oddity (and so improves k_CD0) helps the held-out drops without acting on them.
     off = _heldout_costs(sp, Structure(res.structure.terms[:-1]))
     direct = [1.0 - a / b for a, b in zip(ho["_per_drop"], off["_per_drop"], strict=True)]
+    gain = j_ho0 - j_ho
+    share = (sum(off["_per_drop"]) - j_ho) / gain if gain > 0 else 0.0
     p = f_test(j_fit0, res.cost, len(cand.free), res.n_eff, len(res.structure.free))
+    p_worse, worse_where = worse_p(ho, ho0)
     return {"name": cand.effect.name, "structure": res.structure, "fit_cost": res.cost, "heldout_cost": j_ho,
             "heldout_channels": ho, "err_heldout": 1.0 - j_ho / j_ho0 if j_ho0 > 0 else 0.0,
+            "worse_p": p_worse, "worse_channel": worse_where,
             "err_heldout_by_channel": err_ch, "err_channel_max": max(err_ch.values(), default=0.0),
-            "err_heldout_by_drop": err_drop, "err_direct_by_drop": direct,
+            "err_heldout_by_drop": err_drop, "err_direct_by_drop": direct, "direct_share": share,
             "err_fit": 1.0 - res.cost / j_fit0 if j_fit0 > 0 else 0.0, "f_p": p,
             "params": dict(res.structure.terms[-1].values)}
 
@@ -487,6 +537,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     final = result.structure
     se_jack = fitmod.jackknife_se(sp.fit, final, run_many)
     if se_jack is not None:
+        result.dof = np.where(se_jack > result.se, len(sp.fit.flights) - 1.0, math.inf)
         result.se = np.maximum(result.se, se_jack)
     tests_after = {"fit": residual_tests(sp.fit, final), "heldout": residual_tests(sp.heldout, final)}
     remaining = remaining_structure([(sp.fit, tests_after["fit"]), (sp.heldout, tests_after["heldout"])])
@@ -517,6 +568,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "residual_tests": {"before": residual_tests(sp.heldout, baseline), "after": tests_after["heldout"]},
         "channel_scales": scales,
         "thresholds": {"err_min": ERR_MIN, "err_total_claim": ERR_TOTAL_CLAIM, "err_total_min": ERR_TOTAL_MIN,
-                       "f_p": F_P, "max_effects": MAX_EFFECTS,
+                       "f_p": F_P, "worse_p": WORSE_P, "acts": ACTS, "direct_share": DIRECT_SHARE,
+                       "max_effects": MAX_EFFECTS,
                        "xcorr_bands": XCORR_FACTOR, "peak_prominence": PEAK_PROMINENCE, "sparse_r2": SPARSE_R2},
     }, before=baseline, after=final, split=sp, wind=wind)
