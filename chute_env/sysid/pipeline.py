@@ -237,8 +237,8 @@ def _heldout_costs(sp: Split, structure: Structure) -> dict:
     """Held-out channel costs, plus each held-out drop's total under "_per_drop" and each channel's effective
     sample count (:func:`chute_env.sysid.fit.effective_samples`, summed over the drops) under "_n_eff"."""
     rows = sp.heldout.residual_sets([structure])[0]
-    out = channel_costs(rows, sp.heldout.scales)
     per = [channel_costs([r], sp.heldout.scales) for r in rows]
+    out = {c: sum(cc.get(c, 0.0) for cc in per) for c in dict.fromkeys(c for cc in per for c in cc)}
     n_eff = [{c: fitmod.effective_samples(r[c][np.isfinite(r[c])]) for c in cc}
              for r, cc in zip(rows, per, strict=True)]
     out["_per_drop"] = [sum(cc.values()) for cc in per]
