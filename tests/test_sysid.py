@@ -408,6 +408,28 @@ def test_a_channel_or_drop_made_significantly_worse_vetoes_a_claim():
     assert not claimable(good | {"direct_share": 0.2})  # the gain is the refit's, not the effect's
 
 
+def test_held_out_costs_are_compared_on_the_reference_samples():
+    """A replay that flies longer (its velocity and riser channels live to a later touchdown) sums more samples:
+    at the same mean square it is no worse, and the veto must not see a rise; a larger mean square still is one."""
+    from chute_env.sysid.pipeline import on_reference_samples, worse_p
+
+    def costs(l1, n_l1, x=100.0):
+        per = [{"x": x, "l1": l1}]
+        return {"x": x, "l1": l1, "_per_drop": [x + l1], "_per_drop_channels": per,
+                "_n_live": [{"x": 500, "l1": n_l1}], "_n_eff": {"x": 20.0, "l1": 250.0},
+                "_per_drop_n_eff": [200.0], "_names": ["drop_01"]}
+
+    ref = costs(40.0, 400)
+    longer = costs(50.0, 500)  # 25 % more samples, the same mean square
+    assert worse_p(longer, ref)[1] == "l1"  # the sums as they are: a rise
+    seen = on_reference_samples(longer, ref)
+    assert seen["l1"] == pytest.approx(40.0) and seen["_per_drop"] == [pytest.approx(140.0)]
+    assert worse_p(seen, ref) == (1.0, None)
+    worse = on_reference_samples(costs(75.0, 500), ref)  # 50 % more per sample
+    assert worse["l1"] == pytest.approx(60.0) and worse_p(worse, ref)[1] == "l1"
+    assert on_reference_samples({"x": 1.0}, ref) == {"x": 1.0}  # constructed costs without counts
+
+
 def test_jackknife_intervals_take_students_t_at_n_minus_one():
     """Four fitting drops give a jackknife of 3 degrees of freedom: the 95 % half-width is 3.18 standard errors,
     not 1.96; asymptotic errors (infinite dof) keep 1.96; the interval is clipped to the bounds."""

@@ -282,3 +282,17 @@ def test_the_wind_knowledge_oracle_flies_the_true_mean_wind():
     assert np.isfinite(c).all() and not np.array_equal(c, d)
     with pytest.raises(ValueError, match="arm 'truth'; allowed forecast, true_mean"):
         fly("landing", [10000], "truth")
+
+
+def test_the_wind_measurement_study_splits_what_a_drop_measures():
+    """eval.wind_measurement: in calm air with an exact forecast there is no gust and no forecast error, and what
+    the GPS-minus-drive measurement gets wrong is the measurement's own error (the swing, the drive model); in
+    Landing-v0's light turbulence the gust is there and outlasts the measurement's error."""
+    from chute_env.eval.wind_measurement import run
+
+    calm = run("landing_calm", range(60000, 60002))
+    assert calm["gust"]["rms_mps"] == 0.0 and calm["forecast_error"]["rms_mps"] == 0.0
+    assert 0.0 < calm["measurement_error"]["rms_mps"] < 2.0
+    windy = run("landing", range(60000, 60002))
+    assert windy["gust"]["rms_mps"] > 0.5 and windy["forecast_error"]["rms_mps"] > 0.1
+    assert windy["gust"]["autocorrelation"]["10s"] > windy["measurement_error"]["autocorrelation"]["10s"]

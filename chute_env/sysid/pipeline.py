@@ -234,19 +234,42 @@ def null_reference(sp: Split, current: Structure, k_cd0_prior: float) -> tuple[f
 
 
 def _heldout_costs(sp: Split, structure: Structure) -> dict:
-    """Held-out channel costs, plus each held-out drop's total under "_per_drop" and each channel's effective
-    sample count (:func:`chute_env.sysid.fit.effective_samples`, summed over the drops) under "_n_eff"."""
+    """Held-out channel costs, plus each held-out drop's total under "_per_drop" (its channels' costs under
+    "_per_drop_channels", their live sample counts under "_n_live") and each channel's effective sample count
+    (:func:`chute_env.sysid.fit.effective_samples`, summed over the drops) under "_n_eff"."""
     rows = sp.heldout.residual_sets([structure])[0]
     per = [channel_costs([r], sp.heldout.scales) for r in rows]
     out = {c: sum(cc.get(c, 0.0) for cc in per) for c in dict.fromkeys(c for cc in per for c in cc)}
     n_eff = [{c: fitmod.effective_samples(r[c][np.isfinite(r[c])]) for c in cc}
              for r, cc in zip(rows, per, strict=True)]
     out["_per_drop"] = [sum(cc.values()) for cc in per]
+    out["_per_drop_channels"] = per
+    out["_n_live"] = [{c: int(np.isfinite(r[c]).sum()) for c in cc} for r, cc in zip(rows, per, strict=True)]
     out["_n_eff"] = {c: sum(ne.get(c, 0.0) for ne in n_eff) for c in out if not c.startswith("_")}
     # A drop's cost sums channels of different colour: Welch-Satterthwaite's degrees of freedom of the sum.
     out["_per_drop_n_eff"] = [sum(cc.values()) ** 2 / max(sum(j * j / max(ne[c], 1.0) for c, j in cc.items()), 1e-300)
                               for cc, ne in zip(per, n_eff, strict=True)]
     out["_names"] = list(sp.heldout_names)
+    return out
+
+
+def on_reference_samples(ho: dict, ho0: dict) -> dict:
+    """The held-out costs ``ho`` of a candidate as if over the samples of the reference ``ho0``: each drop's channel
+    cost times n0 / n, its live samples in the reference over its own (the mean square is kept). The replay's
+    velocity, rate, tilt and riser channels end where the model lands, so a candidate whose replay flies longer
+    sums more samples: a thermal that holds the replay up for the 20 % of the descent the baseline's replay had
+    already landed in (its k_CD0 at 2.0 absorbing the column) raised the riser channels' sums by 17-30 % while
+    their mean squares fell or rose by 5 % (fresh seed 7000), and the veto took it for a worse fit. Costs without
+    sample counts (constructed ones) are returned as they are."""
+    if "_n_live" not in ho or "_n_live" not in ho0:
+        return ho
+    per = [{c: j * n0.get(c, n.get(c, 0)) / n[c] if n.get(c, 0) > 0 else j for c, j in cc.items()}
+           for cc, n, n0 in zip(ho["_per_drop_channels"], ho["_n_live"], ho0["_n_live"], strict=True)]
+    out = dict(ho)
+    for c in [k for k in ho if not k.startswith("_")]:
+        out[c] = sum(cc.get(c, 0.0) for cc in per)
+    out["_per_drop"] = [sum(cc.values()) for cc in per]
+    out["_per_drop_channels"] = per
     return out
 
 
@@ -276,16 +299,19 @@ def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: 
     starts = [b.with_term(Term(cand.effect, dict(v), cand.free))
               for b in _k_cd0_starts(current, k_cd0_prior) for v in cand.starts]
     res = fitmod.fit(sp.fit, fitmod.best_start(sp.fit, starts))
-    ho = _heldout_costs(sp, res.structure)
+    # Every comparison below is on the samples of the structure compared against (on_reference_samples).
+    ho_own = _heldout_costs(sp, res.structure)
+    ho = on_reference_samples(ho_own, ho0)
     j_ho, j_ho0 = sum(ho["_per_drop"]), sum(ho0["_per_drop"])
     err_ch = {c: 1.0 - ho[c] / ho0[c] for c in ho if not c.startswith("_") and ho0.get(c, 0.0) > 0}
     err_drop = [1.0 - a / b for a, b in zip(ho["_per_drop"], ho0["_per_drop"], strict=True)]
     # The same fit with the effect switched off on the held-out drops: a candidate that only absorbs one fitting
     # drop's oddity (and so improves k_CD0) helps the held-out drops without acting on them.
     off = _heldout_costs(sp, Structure(res.structure.terms[:-1]))
-    direct = [1.0 - a / b for a, b in zip(ho["_per_drop"], off["_per_drop"], strict=True)]
+    direct = [1.0 - a / b for a, b in
+              zip(on_reference_samples(ho_own, off)["_per_drop"], off["_per_drop"], strict=True)]
     gain = j_ho0 - j_ho
-    share = (sum(off["_per_drop"]) - j_ho) / gain if gain > 0 else 0.0
+    share = (sum(on_reference_samples(off, ho0)["_per_drop"]) - j_ho) / gain if gain > 0 else 0.0
     p = f_test(j_fit0, res.cost, len(cand.free), res.n_eff, len(res.structure.free))
     p_worse, worse_where = worse_p(ho, ho0)
     return {"name": cand.effect.name, "structure": res.structure, "fit_cost": res.cost, "heldout_cost": j_ho,
