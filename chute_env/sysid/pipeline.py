@@ -263,7 +263,7 @@ def on_reference_samples(ho: dict, ho0: dict) -> dict:
     sample counts (constructed ones) are returned as they are."""
     if "_n_live" not in ho or "_n_live" not in ho0:
         return ho
-    per = [{c: j * n0.get(c, n.get(c, 0)) / n[c] if n.get(c, 0) > 0 else j for c, j in cc.items()}
+    per = [{c: j * (n0.get(c, n.get(c, 0)) / n[c]) if n.get(c, 0) > 0 else j for c, j in cc.items()}
            for cc, n, n0 in zip(ho["_per_drop_channels"], ho["_n_live"], ho0["_n_live"], strict=True)]
     out = dict(ho)
     for c in [k for k in ho if not k.startswith("_")]:
