@@ -259,7 +259,7 @@ def on_reference_samples(ho: dict, ho0: dict) -> dict:
     velocity, rate, tilt and riser channels end where the model lands, so a candidate whose replay flies longer
     sums more samples: a thermal that holds the replay up for the 20 % of the descent the baseline's replay had
     already landed in (its k_CD0 at 2.0 absorbing the column) raised the riser channels' sums by 17-30 % while
-    their mean squares fell or rose by 5 % (fresh seed 7000), and the veto took it for a worse fit. Costs without
+    their mean squares moved by 5-6 % (fresh seed 7000), and the veto took it for a worse fit. Costs without
     sample counts (constructed ones) are returned as they are."""
     if "_n_live" not in ho or "_n_live" not in ho0:
         return ho
