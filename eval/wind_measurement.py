@@ -42,10 +42,9 @@ def _autocorrelation(parts: list[np.ndarray], lag: int) -> float | None:
 
 
 def _summary(parts: list[np.ndarray], near: list[np.ndarray], dt: float) -> dict:
-    allv = np.concatenate(parts)
-    return {"rms_mps": float(np.sqrt(np.mean(allv**2))),
-            "rms_below_300m_agl_mps": float(np.sqrt(np.mean(np.concatenate([p[k] for p, k in zip(parts, near,
-                                                                                               strict=True)])**2))),
+    low = np.concatenate([p[k] for p, k in zip(parts, near, strict=True)])
+    return {"rms_mps": float(np.sqrt(np.mean(np.concatenate(parts)**2))),
+            "rms_below_300m_agl_mps": float(np.sqrt(np.mean(low**2))),
             "drop_mean_rms_mps": float(np.sqrt(np.mean([p.mean(axis=0)**2 for p in parts]))),
             "autocorrelation": {f"{lag}s": _autocorrelation(parts, max(1, int(round(lag / dt)))) for lag in LAGS_S}}
 
