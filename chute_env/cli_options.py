@@ -44,6 +44,20 @@ def float_in(lo: float, hi: float):
 SEED = int_at_least(0)
 
 
+def seed_range(text: str) -> range:
+    """FIRST:END (end excluded) as a range of seeds, 0 <= FIRST < END: the studies' ``--seeds``."""
+    try:
+        a, b = (int(x) for x in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: allowed FIRST:END, two integers") from None
+    if not 0 <= a < b:
+        raise argparse.ArgumentTypeError(f"{text}: allowed 0 <= FIRST < END")
+    return range(a, b)
+
+
+seed_range.__name__ = "FIRST:END"
+
+
 def trust_options(sub: argparse.ArgumentParser, what: str) -> None:
     sub.add_argument("--trust", action="store_true", help=f"allow {what} to unpickle SB3 files that were not shipped "
                      "with chute-env (loading them runs their code: only for files you know)")

@@ -24,6 +24,7 @@ import numpy as np
 from gymnasium.utils import seeding
 
 from chute_env.agents import make_controller
+from chute_env.cli_options import seed_range
 from chute_env.envs.core import LandingCore
 from chute_env.observation import OBS_INDEX
 from chute_env.scenario import load_scenario
@@ -95,12 +96,11 @@ def run(level: str = "landing", seeds=range(60000, 60100), controller: str = "he
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--level", default="landing")
-    ap.add_argument("--seeds", default="60000:60100", help="first:stop")
+    ap.add_argument("--seeds", type=seed_range, default="60000:60100", help="FIRST:END (end excluded)")
     ap.add_argument("--controller", default="heuristic")
     ap.add_argument("--measurement-std", type=float, default=MEASUREMENT_STD_MPS)
     args = ap.parse_args()
-    lo, hi = (int(x) for x in args.seeds.split(":"))
-    print(json.dumps(run(args.level, range(lo, hi), args.controller, measurement_std_mps=args.measurement_std),
+    print(json.dumps(run(args.level, args.seeds, args.controller, measurement_std_mps=args.measurement_std),
                      indent=2))
 
 

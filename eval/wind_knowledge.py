@@ -25,6 +25,7 @@ import numpy as np
 from gymnasium.utils import seeding
 
 from chute_env.agents import make_controller
+from chute_env.cli_options import seed_range
 from chute_env.envs.core import LandingCore
 from chute_env.eval.statistics import cep_interval, sign_test
 from chute_env.scenario import load_scenario
@@ -81,16 +82,10 @@ def run(level: str = "landing", seeds=range(10000, 10200)) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--level", default="landing")
-    ap.add_argument("--seeds", default="10000:10200", help="FIRST:END (end excluded)")
+    ap.add_argument("--seeds", type=seed_range, default="10000:10200", help="FIRST:END (end excluded)")
     ap.add_argument("--out", type=Path, help="also write the JSON here")
     args = ap.parse_args()
-    try:
-        a, b = (int(x) for x in args.seeds.split(":"))
-    except ValueError:
-        ap.error(f"--seeds {args.seeds!r}: allowed FIRST:END, two integers")
-    if not 0 <= a < b:
-        ap.error(f"--seeds {args.seeds}: allowed 0 <= FIRST < END")
-    res = run(args.level, range(a, b))
+    res = run(args.level, args.seeds)
     text = json.dumps(res, indent=2)
     print(text)
     if args.out:

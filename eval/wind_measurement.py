@@ -22,6 +22,7 @@ import numpy as np
 from gymnasium.utils import seeding
 
 from chute_env.agents import make_controller
+from chute_env.cli_options import seed_range
 from chute_env.envs.core import LandingCore
 from chute_env.observation import OBS_INDEX
 from chute_env.scenario import load_scenario
@@ -86,16 +87,10 @@ def run(level: str = "landing", seeds=range(50000, 50020), controller: str = "he
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--level", default="landing")
-    ap.add_argument("--seeds", default="50000:50020", help="FIRST:END (end excluded)")
+    ap.add_argument("--seeds", type=seed_range, default="50000:50020", help="FIRST:END (end excluded)")
     ap.add_argument("--controller", default="heuristic")
     args = ap.parse_args()
-    try:
-        a, b = (int(x) for x in args.seeds.split(":"))
-    except ValueError:
-        ap.error(f"--seeds {args.seeds!r}: allowed FIRST:END, two integers")
-    if not 0 <= a < b:
-        ap.error(f"--seeds {args.seeds}: allowed 0 <= FIRST < END")
-    print(json.dumps(run(args.level, range(a, b), args.controller), indent=2))
+    print(json.dumps(run(args.level, args.seeds, args.controller), indent=2))
 
 
 if __name__ == "__main__":
