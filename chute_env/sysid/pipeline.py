@@ -233,17 +233,24 @@ def null_reference(sp: Split, current: Structure, k_cd0_prior: float) -> tuple[f
     return res.cost, _heldout_costs(sp, res.structure)
 
 
+def _totals(per: list[dict]) -> dict:
+    """Channel costs summed over the drops, each drop's total ("_per_drop") and the drops' channel costs
+    ("_per_drop_channels"), from the per-drop channel costs ``per``."""
+    out = {c: sum(cc.get(c, 0.0) for cc in per) for c in dict.fromkeys(c for cc in per for c in cc)}
+    out["_per_drop"] = [sum(cc.values()) for cc in per]
+    out["_per_drop_channels"] = per
+    return out
+
+
 def _heldout_costs(sp: Split, structure: Structure) -> dict:
     """Held-out channel costs, plus each held-out drop's total under "_per_drop" (its channels' costs under
     "_per_drop_channels", their live sample counts under "_n_live") and each channel's effective sample count
     (:func:`chute_env.sysid.fit.effective_samples`, summed over the drops) under "_n_eff"."""
     rows = sp.heldout.residual_sets([structure])[0]
     per = [channel_costs([r], sp.heldout.scales) for r in rows]
-    out = {c: sum(cc.get(c, 0.0) for cc in per) for c in dict.fromkeys(c for cc in per for c in cc)}
+    out = _totals(per)
     n_eff = [{c: fitmod.effective_samples(r[c][np.isfinite(r[c])]) for c in cc}
              for r, cc in zip(rows, per, strict=True)]
-    out["_per_drop"] = [sum(cc.values()) for cc in per]
-    out["_per_drop_channels"] = per
     out["_n_live"] = [{c: int(np.isfinite(r[c]).sum()) for c in cc} for r, cc in zip(rows, per, strict=True)]
     out["_n_eff"] = {c: sum(ne.get(c, 0.0) for ne in n_eff) for c in out if not c.startswith("_")}
     # A drop's cost sums channels of different colour: Welch-Satterthwaite's degrees of freedom of the sum.
@@ -265,12 +272,7 @@ def on_reference_samples(ho: dict, ho0: dict) -> dict:
         return ho
     per = [{c: j * (n0.get(c, n.get(c, 0)) / n[c]) if n.get(c, 0) > 0 else j for c, j in cc.items()}
            for cc, n, n0 in zip(ho["_per_drop_channels"], ho["_n_live"], ho0["_n_live"], strict=True)]
-    out = dict(ho)
-    for c in [k for k in ho if not k.startswith("_")]:
-        out[c] = sum(cc.get(c, 0.0) for cc in per)
-    out["_per_drop"] = [sum(cc.values()) for cc in per]
-    out["_per_drop_channels"] = per
-    return out
+    return dict(ho) | _totals(per)
 
 
 def _rise_p(j: float, j0: float, n: float) -> float:
