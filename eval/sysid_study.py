@@ -49,6 +49,9 @@ DRAWS = {
 USER_MODULE = Path(__file__).resolve().parents[1] / "examples" / "user_effects.py"  # run from a checkout
 
 
+# What a study row keeps of each round's candidates: the evidence every attribution rule reads.
+ATTRIBUTION_KEYS = ("name", "err_heldout", "err_channel_max", "direct_share", "err_direct_by_drop", "f_p", "worse_p",
+                    "worse_channel", "claimable")
 LIBRARY = tuple(EFFECTS)  # the candidates: the package's library, before any user module registers
 
 
@@ -101,7 +104,8 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
             "named": (not claimed if case == "none" or case.startswith("user:")
                       else all(e.name in claimed for e, _ in effects)),
             "unexplained": rep["unexplained"], "remaining": rep["remaining"], "params": params,
-            "heldout_before": m["before"]["heldout"], "heldout_after": m["after"]["heldout"], "wall_s": wall}
+            "heldout_before": m["before"]["heldout"], "heldout_after": m["after"]["heldout"], "wall_s": wall,
+            "attribution": [[{k: c[k] for k in ATTRIBUTION_KEYS if k in c} for c in rd] for rd in rep["attribution"]]}
 
 
 def _measured_temperature(rep: dict, paths: list[Path]) -> list[dict]:

@@ -408,6 +408,18 @@ def test_a_channel_or_drop_made_significantly_worse_vetoes_a_claim():
     assert not claimable(good | {"direct_share": 0.2})  # the gain is the refit's, not the effect's
 
 
+def test_a_drag_factor_far_from_the_declared_one_is_reported_as_remaining():
+    """k_CD0 more than 25 % off the declared value is a finding in itself (what a broad column reads as), with its
+    direction; within that, nothing is said."""
+    from chute_env.sysid.pipeline import K_CD0_FAR, drag_far_from_declared
+
+    assert drag_far_from_declared(1.2 * (1 + 0.9 * K_CD0_FAR), 1.2) is None
+    assert drag_far_from_declared(1.2 * (1 - 0.9 * K_CD0_FAR), 1.2) is None
+    low = drag_far_from_declared(0.66, 1.2)
+    assert low.startswith("k_CD0 0.66 is 45% below the declared 1.20") and "vertical air" in low
+    assert "above" in drag_far_from_declared(1.96, 1.2)
+
+
 def test_held_out_costs_are_compared_on_the_reference_samples():
     """A replay that flies longer (its velocity and riser channels live to a later touchdown) sums more samples:
     at the same mean square it is no worse, and the veto must not see a rise; a larger mean square still is one."""

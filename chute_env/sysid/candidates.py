@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import optimize
 from scipy.ndimage import uniform_filter1d
 
 from chute_env.effects import EFFECTS, Effect
@@ -92,7 +93,8 @@ def _breathing(eff, flights, base_res, eq_err):
 
 
 def _vertical_air(eff, flights, base_res, eq_err):
-    # Start at the strongest up- and downdraft of every drop's smoothed vertical-air equation error.
+    # Start at the strongest up- and downdraft of every drop's smoothed vertical-air equation error, and at the
+    # column fitted to the equation error at the prior's drag (a broad column the baseline took into k_CD0).
     starts = []
     for f, e in zip(flights, eq_err, strict=True):
         w = uniform_filter1d(e["w_missing"] - np.median(e["w_missing"]), int(20 / GRID_DT), mode="nearest")
@@ -100,7 +102,43 @@ def _vertical_air(eff, flights, base_res, eq_err):
             for radius in (400.0, 1000.0, 2500.0):
                 starts.append(_clip(eff, {"w_peak_mps": w[k] if abs(w[k]) > 0.3 else math.copysign(1.0, w[k]),
                                           "radius_m": radius, "x_m": f.pos_u[k, 0], "y_m": f.pos_u[k, 1]}))
+    if all("w_missing_at_prior" in e for e in eq_err):
+        starts.append(_clip(eff, column_from_equation_error(flights, [e["w_missing_at_prior"] for e in eq_err],
+                                                            eff)))
     return [Candidate(eff, ("w_peak_mps", "radius_m", "x_m", "y_m"), starts)]
+
+
+def column_from_equation_error(flights: list[Flight], w_missing: list[np.ndarray], eff: Effect) -> dict:
+    """The Gaussian column w_peak exp(-(r/R)^2) (``chute_env.wind``) that best fits the vertical air the measured
+    descent needs (``w_missing`` per drop, on the flight's grid), by least squares over the drops' positions: the
+    equation-error estimate (no replay). The samples are 20-s means every 2 s above 150 m over the ground, where
+    the column is not tapered and the gusts are partly averaged. Used at the prior's k_CD0, it finds a column
+    broad enough to cover every drop, which the output-error baseline reads as a drag factor (fresh study seed
+    7200: a -4.2 m/s downdraft of radius 1,460 m, baseline k_CD0 0.67 for the paper's 1.2)."""
+    xs, ws = [], []
+    for f, w in zip(flights, w_missing, strict=True):
+        wm = uniform_filter1d(w, int(20 / GRID_DT), mode="nearest")
+        keep = np.flatnonzero(f.pos_u[:, 2] - f.z_ground_msl > 150.0)[:: int(2 / GRID_DT)]
+        xs.append(f.pos_u[keep, :2])
+        ws.append(wm[keep])
+    xy, w = np.concatenate(xs), np.concatenate(ws)
+    if len(w) < 8:
+        return {}
+    lo = [eff.params[k].bounds[0] for k in ("w_peak_mps", "radius_m", "x_m", "y_m")]
+    hi = [eff.params[k].bounds[1] for k in ("w_peak_mps", "radius_m", "x_m", "y_m")]
+
+    def resid(p):
+        return p[0] * np.exp(-np.sum((xy - p[2:]) ** 2, axis=1) / p[1] ** 2) - w
+
+    centre = xy.mean(axis=0)
+    best = None
+    for radius in (400.0, 1000.0, 2500.0):
+        for c in (centre, xy[int(np.argmax(np.abs(w)))]):
+            p0 = np.clip([float(np.mean(w)) or 0.1, radius, *c], lo, hi)
+            sol = optimize.least_squares(resid, p0, bounds=(lo, hi), x_scale=[1.0, radius, radius, radius])
+            if best is None or sol.cost < best.cost:
+                best = sol
+    return dict(zip(("w_peak_mps", "radius_m", "x_m", "y_m"), map(float, best.x), strict=True))
 
 
 def _pma(eff, flights, base_res, eq_err):

@@ -67,6 +67,7 @@ HOLDOUT_TIME_FRACTION = 0.4
 XCORR_FACTOR = 1.5  # an input cross-correlation counts when it exceeds this many 99 % bands
 PEAK_PROMINENCE = 20.0
 SPARSE_R2 = 0.25
+K_CD0_FAR = 0.25  # a fitted k_CD0 further than this (relative) from the declared one is reported as remaining
 
 
 def _load_named(path: Path) -> Flight:
@@ -388,6 +389,21 @@ def remaining_structure(tested_sets: list[tuple[Dataset, dict]]) -> list[str]:
             if len(v) >= max(1, math.ceil(0.5 * tested[key]))]
 
 
+def drag_far_from_declared(k_cd0: float, declared: float) -> str | None:
+    """What remains when the fitted k_CD0 is more than ``K_CD0_FAR`` (relative) from the declared system's, else
+    None. The steady descent rate goes as 1 / sqrt(k_CD0), so whatever else changes the descent over the whole
+    drop is read as drag: a broad vertical-air column that every drop crosses (absorbed at 0.66-2.0 for the
+    paper's 1.2 in the thermal campaigns missed by the study), a payload mass or a canopy other than declared.
+    Without such a cause the study's 83 campaigns of earlier sessions (every other case, 0.3 of the MIL-spec
+    turbulence) fitted 1.05-1.31, at most 12.5 % off."""
+    off = k_cd0 / declared - 1.0
+    if abs(off) <= K_CD0_FAR:
+        return None
+    return (f"k_CD0 {k_cd0:.2f} is {abs(off):.0%} {'above' if off > 0 else 'below'} the declared {declared:.2f}: more "
+            f"than a drag factor plausibly differs; vertical air over the drops' paths (a column broader than their "
+            f"spread), a payload mass or a canopy other than declared would read so")
+
+
 def _sp_vector(flight: Flight, structure: Structure) -> np.ndarray:
     from chute_env import dynamics as dyn
     from chute_env.kernel import SystemVector
@@ -554,7 +570,10 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         noise = _estimate_noise(sp, baseline, sp.fit.noise)
         say(f"filter noise on the baseline's residuals {noise.to_json()}")
     base_rows = sp.fit.residual_sets([baseline])[0]
-    eq = [equation_errors(f, _sp_vector(f, baseline)) for f in sp.fit.flights]
+    # The vertical air the descent needs at the prior's drag too: a broad column the baseline took into k_CD0.
+    eq = [equation_errors(f, _sp_vector(f, baseline))
+          | {"w_missing_at_prior": equation_errors(f, _sp_vector(f, Structure.base(prior)))["w_missing"]}
+          for f in sp.fit.flights]
     for name in sorted(set(candidates or ()) & set(NOT_FITTED)):
         say(f"candidate {name}: not fitted, {NOT_FITTED[name]}")
     cands = library_candidates(sp.fit.flights, base_rows, eq, seed=seed, names=candidates)
@@ -573,6 +592,9 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     if sparse["heldout_r2"] is not None and sparse["heldout_r2"] > SPARSE_R2:
         remaining.append(f"sparse regression explains {sparse['heldout_r2']:.0%} of the held-out vz residual: "
                          f"{sparse['terms']}")
+    far = drag_far_from_declared(final.terms[0].values["k_cd0"], prior["k_cd0"])
+    if far:
+        remaining.append(far)
     effects, base_ci = _with_intervals(result)
     wind = _smoothed_winds(sp, final) if sp.fit.noise is not None else {}
     return SysidResult({
@@ -597,6 +619,6 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "channel_scales": scales,
         "thresholds": {"err_min": ERR_MIN, "err_total_claim": ERR_TOTAL_CLAIM, "err_total_min": ERR_TOTAL_MIN,
                        "f_p": F_P, "worse_p": WORSE_P, "acts": ACTS, "direct_share": DIRECT_SHARE,
-                       "max_effects": MAX_EFFECTS,
+                       "k_cd0_far": K_CD0_FAR, "max_effects": MAX_EFFECTS,
                        "xcorr_bands": XCORR_FACTOR, "peak_prominence": PEAK_PROMINENCE, "sparse_r2": SPARSE_R2},
     }, before=baseline, after=final, split=sp, wind=wind)
