@@ -454,3 +454,29 @@ def test_jackknife_intervals_take_students_t_at_n_minus_one():
     bounds_lo, bounds_hi = s.bounds()
     assert (lo2, hi2) == (max(bounds_lo[1], 1.0 - 19.6), min(bounds_hi[1], 1.0 + 19.6))
     assert FitResult(s, 1.0, np.array([0.01, 0.01]), 100.0).ci95()[0][1] == pytest.approx(1.2 + 0.0196)
+
+
+def test_a_column_every_drop_is_inside_is_found_from_the_equation_error():
+    """The vertical-air start read off the equation error at the declared drag: drops drifting through a broad
+    downdraft (every one inside it, as in the study's missed thermals), their needed vertical air noisy, give back
+    the column's peak, radius and centre; the last 150 m, where a column tapers, are left out."""
+    from types import SimpleNamespace
+
+    from chute_env.sysid.candidates import column_from_equation_error
+    from chute_env.sysid.flight import GRID_DT
+
+    rng = np.random.default_rng(5)
+    truth = np.array([-4.0, 1400.0, -150.0, 250.0])
+    flights, needed = [], []
+    for k in range(4):
+        t = np.arange(0.0, 300.0, GRID_DT)
+        start = rng.uniform(-1000.0, 600.0, 2)
+        pos = np.column_stack([start[0] + 2.0 * t, start[1] + 1.5 * t, 1800.0 - 6.0 * t])
+        w = truth[0] * np.exp(-np.sum((pos[:, :2] - truth[2:]) ** 2, axis=1) / truth[1] ** 2)
+        w = np.where(pos[:, 2] > 150.0, w, 0.0) + rng.normal(0.0, 0.3, len(t))
+        flights.append(SimpleNamespace(pos_u=pos, z_ground_msl=0.0))
+        needed.append(w)
+    got = column_from_equation_error(flights, needed, EFFECTS["vertical_air"])
+    assert got["w_peak_mps"] == pytest.approx(truth[0], abs=0.3)
+    assert got["radius_m"] == pytest.approx(truth[1], rel=0.15)
+    assert np.hypot(got["x_m"] - truth[2], got["y_m"] - truth[3]) < 200.0
