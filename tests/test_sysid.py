@@ -468,7 +468,7 @@ def test_a_column_every_drop_is_inside_is_found_from_the_equation_error():
     rng = np.random.default_rng(5)
     truth = np.array([-4.0, 1400.0, -150.0, 250.0])
     flights, needed = [], []
-    for k in range(4):
+    for _ in range(4):
         t = np.arange(0.0, 300.0, GRID_DT)
         start = rng.uniform(-1000.0, 600.0, 2)
         pos = np.column_stack([start[0] + 2.0 * t, start[1] + 1.5 * t, 1800.0 - 6.0 * t])
