@@ -25,6 +25,7 @@ from chute_env.effects import EFFECTS, load_effect_module
 from chute_env.fileio import atomic_write
 from chute_env.scenario import load_scenario
 from chute_env.synth import SensorConfig, write_campaign
+from chute_env.sysid.flight import FlightDataError
 from chute_env.sysid.pipeline import run_sysid
 from chute_env.sysid.report import public
 
@@ -81,7 +82,15 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
     paths = write_campaign(folder, scenario, [seed * 10 + k for k in range(drops)], uncontrolled=uncontrolled,
                            effects=tuple(effects), sensors=SensorConfig(sonde_temperature=True) if hot else None)
     t0 = time.perf_counter()
-    rep = public(run_sysid([folder], candidates=LIBRARY, method=method))
+    try:
+        rep = public(run_sysid([folder], candidates=LIBRARY, method=method))
+    except FlightDataError as e:
+        # The loader refuses the drop as a user's would be refused (a hover in a strong thermal at full turbulence
+        # reads as a unit error): the campaign counts, as identified by nothing.
+        return {"case": case, "seed": seed, "method": method, "drops": drops, "uncontrolled": uncontrolled,
+                "injected": {e_.name: v for e_, v in effects}, "claimed": [], "named": False, "unexplained": False,
+                "remaining": [], "params": [], "rejected": str(e).replace(str(folder), "CAMPAIGN"),
+                "wall_s": time.perf_counter() - t0}
     wall = time.perf_counter() - t0
     claimed = {e["name"]: e for e in rep["effects"]}
     params = _measured_temperature(rep, paths) if hot else []
@@ -125,12 +134,17 @@ def _measured_temperature(rep: dict, paths: list[Path]) -> list[dict]:
 def summarize(rows: list[dict]) -> str:
     """Markdown table: per case, how often the injected effects were named (for 'none' and user effects: nothing
     claimed), held-out metrics before -> after (medians), runs with position RMS at least halved, parameters
-    inside their 95 % intervals, runs reported unexplained."""
+    inside their 95 % intervals, runs reported unexplained, and campaigns whose drops the loader refused (counted
+    as runs, named in none; the metrics are over the others)."""
     lines = ["| case | runs | named | position RMS (m) | descent-rate RMS (m/s) | heading RMS (deg) | "
-             "touchdown miss (m) | position halved | params in ci95 | k_CD0 in ci95 | innovation RMS | unexplained |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "touchdown miss (m) | position halved | params in ci95 | k_CD0 in ci95 | innovation RMS | unexplained | "
+             "refused |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for case in dict.fromkeys(r["case"] for r in rows):
-        rs = [r for r in rows if r["case"] == case]
+        every = [r for r in rows if r["case"] == case]
+        rs = [r for r in every if "rejected" not in r]
+        if not rs:
+            lines.append(f"| {case} | {len(every)} | 0 |" + " - |" * 9 + f" {len(every)} |")
+            continue
 
         def med(k, rs=rs):
             b = np.median([r["heldout_before"][k] for r in rs])
@@ -142,10 +156,10 @@ def summarize(rows: list[dict]) -> str:
         k_in = sum(r["k_cd0"]["inside"] for r in rs if not r["injected"]) if "k_cd0" in rs[0] else 0
         k_of = sum(1 for r in rs if not r["injected"]) if "k_cd0" in rs[0] else 0
         nu = med("innovation_rms") if "innovation_rms" in rs[0]["heldout_after"] else "-"
-        lines.append(f"| {case} | {len(rs)} | {sum(r['named'] for r in rs)} | {med('position_rms_m')} | "
+        lines.append(f"| {case} | {len(every)} | {sum(r['named'] for r in rs)} | {med('position_rms_m')} | "
                      f"{med('descent_rate_rms_mps')} | {med('heading_rms_deg')} | {med('touchdown_miss_m')} | "
                      f"{halved} | {sum(p['inside'] for p in ps)}/{len(ps)} | {k_in}/{k_of} | {nu} | "
-                     f"{sum(r['unexplained'] for r in rs)} |")
+                     f"{sum(r['unexplained'] for r in rs)} | {len(every) - len(rs)} |")
     return "\n".join(lines) + "\n"
 
 

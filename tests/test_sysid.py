@@ -480,3 +480,18 @@ def test_a_column_every_drop_is_inside_is_found_from_the_equation_error():
     assert got["w_peak_mps"] == pytest.approx(truth[0], abs=0.3)
     assert got["radius_m"] == pytest.approx(truth[1], rel=0.15)
     assert np.hypot(got["x_m"] - truth[2], got["y_m"] - truth[3]) < 200.0
+
+
+def test_study_counts_a_campaign_the_loader_refused_as_a_run_that_named_nothing():
+    """A campaign whose drops the loader refuses (a hover in a strong thermal reads as a unit error) stays in the
+    study's table: a run, not named, in the refused column; the medians are over the others."""
+    from chute_env.eval.sysid_study import summarize
+
+    m = {"position_rms_m": 40.0, "descent_rate_rms_mps": 0.6, "heading_rms_deg": 2.0, "touchdown_miss_m": 3.0}
+    done = {"case": "vertical_air", "named": True, "unexplained": False, "params": [], "injected": {"vertical_air": {}},
+            "k_cd0": {"inside": True}, "heldout_before": m, "heldout_after": m}
+    refused = {"case": "vertical_air", "named": False, "unexplained": False, "params": [], "injected": {},
+               "rejected": "drop_00/trajectory.csv: column 'z': ..."}
+    row = summarize([done, refused]).splitlines()[2].split("|")
+    assert [c.strip() for c in row[1:4]] == ["vertical_air", "2", "1"] and row[-2].strip() == "1"
+    assert summarize([refused]).splitlines()[2].split("|")[-2].strip() == "1"
