@@ -389,7 +389,11 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h
             wx, wy = mean_wind_at(x[2], env[E_WZ0], env[E_WDZ], wtab)
             vu0 = r[0, 0] * x[7] + r[0, 1] * x[8] + r[0, 2] * x[9] - wx
             vu1 = r[1, 0] * x[7] + r[1, 1] * x[8] + r[1, 2] * x[9] - wy
-            vu2 = r[2, 0] * x[7] + r[2, 1] * x[8] + r[2, 2] * x[9]
+            # The eddies ride with the air, a thermal column's rising air included: the path through them is the
+            # velocity relative to the mean wind and the column (crossed at the ground speed instead, a canopy slowed
+            # to a hover by an updraft stays in one gust).
+            vu2 = (r[2, 0] * x[7] + r[2, 1] * x[8] + r[2, 2] * x[9]
+                   - thermal_vertical_wind(x[0], x[1], x[2] - env[E_ZGROUND], therm))
             if env[E_TMODEL] == 1.0:
                 v_rel[0], v_rel[1], v_rel[2] = vu0, vu1, vu2
                 dryden_step_path(TURB[i], noise[i, s], x[2] - env[E_ZGROUND], v_rel, severity, h, gust)
