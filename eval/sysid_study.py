@@ -25,6 +25,7 @@ from chute_env.effects import EFFECTS, load_effect_module
 from chute_env.fileio import atomic_write
 from chute_env.scenario import load_scenario
 from chute_env.synth import SensorConfig, write_campaign
+from chute_env.simulator import SimulationError
 from chute_env.sysid.flight import FlightDataError
 from chute_env.sysid.pipeline import run_sysid
 from chute_env.sysid.report import public
@@ -79,17 +80,17 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
     # the sonde's temperature, and it counts as named when the report says it was measured and every drop's offset
     # is within 3 standard errors (or 1 K) of the truth.
     hot = "temperature_offset" in names
-    paths = write_campaign(folder, scenario, [seed * 10 + k for k in range(drops)], uncontrolled=uncontrolled,
-                           effects=tuple(effects), sensors=SensorConfig(sonde_temperature=True) if hot else None)
     t0 = time.perf_counter()
     try:
+        paths = write_campaign(folder, scenario, [seed * 10 + k for k in range(drops)], uncontrolled=uncontrolled,
+                               effects=tuple(effects), sensors=SensorConfig(sonde_temperature=True) if hot else None)
         rep = public(run_sysid([folder], candidates=LIBRARY, method=method))
-    except FlightDataError as e:
-        # The loader refuses the drop as a user's would be refused (a hover in a strong thermal at full turbulence
-        # reads as a unit error): the campaign counts, as identified by nothing.
+    except (FlightDataError, SimulationError) as e:
+        # A drop the simulator cannot fly (it diverged) or the loader refuses as a user's would be refused (a hover
+        # in a strong thermal read as a unit error): the campaign counts, as identified by nothing.
         return {"case": case, "seed": seed, "method": method, "drops": drops, "uncontrolled": uncontrolled,
                 "injected": {e_.name: v for e_, v in effects}, "claimed": [], "named": False, "unexplained": False,
-                "remaining": [], "params": [], "rejected": str(e).replace(str(folder), "CAMPAIGN"),
+                "remaining": [], "params": [], "rejected": str(e).replace(str(folder), "CAMPAIGN")[:500],
                 "wall_s": time.perf_counter() - t0}
     wall = time.perf_counter() - t0
     claimed = {e["name"]: e for e in rep["effects"]}
@@ -134,11 +135,12 @@ def _measured_temperature(rep: dict, paths: list[Path]) -> list[dict]:
 def summarize(rows: list[dict]) -> str:
     """Markdown table: per case, how often the injected effects were named (for 'none' and user effects: nothing
     claimed), held-out metrics before -> after (medians), runs with position RMS at least halved, parameters
-    inside their 95 % intervals, runs reported unexplained, and campaigns whose drops the loader refused (counted
-    as runs, named in none; the metrics are over the others)."""
+    inside their 95 % intervals, runs reported unexplained, and campaigns that could not be identified (a drop the
+    simulator could not fly or the loader refused: counted as runs, named in none; the metrics are over the
+    others)."""
     lines = ["| case | runs | named | position RMS (m) | descent-rate RMS (m/s) | heading RMS (deg) | "
              "touchdown miss (m) | position halved | params in ci95 | k_CD0 in ci95 | innovation RMS | unexplained | "
-             "refused |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "not identified |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for case in dict.fromkeys(r["case"] for r in rows):
         every = [r for r in rows if r["case"] == case]
         rs = [r for r in every if "rejected" not in r]
