@@ -24,8 +24,8 @@ import numpy as np
 from chute_env.effects import EFFECTS, load_effect_module
 from chute_env.fileio import atomic_write
 from chute_env.scenario import load_scenario
-from chute_env.synth import SensorConfig, write_campaign
 from chute_env.simulator import SimulationError
+from chute_env.synth import SensorConfig, write_campaign
 from chute_env.sysid.flight import FlightDataError
 from chute_env.sysid.pipeline import run_sysid
 from chute_env.sysid.report import public
