@@ -484,7 +484,7 @@ def test_a_column_every_drop_is_inside_is_found_from_the_equation_error():
 
 def test_study_counts_a_campaign_the_loader_refused_as_a_run_that_named_nothing():
     """A campaign whose drops the loader refuses (a hover in a strong thermal reads as a unit error) stays in the
-    study's table: a run, not named, in the refused column; the medians are over the others."""
+    study's table: a run, not named, in the 'not identified' column; the medians are over the others."""
     from chute_env.eval.sysid_study import summarize
 
     m = {"position_rms_m": 40.0, "descent_rate_rms_mps": 0.6, "heading_rms_deg": 2.0, "touchdown_miss_m": 3.0}
