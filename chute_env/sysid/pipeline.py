@@ -51,6 +51,7 @@ from chute_env.sysid.residuals import (
     residual_scales,
     spectral_peak,
     tilt_envelope,
+    vertical_air_needed,
     whiteness,
 )
 from chute_env.sysid.sparse import sparse_residual_model
@@ -573,7 +574,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     base_rows = sp.fit.residual_sets([baseline])[0]
     # The vertical air the descent needs at the prior's drag too: a broad column the baseline took into k_CD0.
     eq = [equation_errors(f, _sp_vector(f, baseline))
-          | {"w_missing_at_prior": equation_errors(f, _sp_vector(f, Structure.base(prior)))["w_missing"]}
+          | {"w_missing_at_prior": vertical_air_needed(f, _sp_vector(f, Structure.base(prior)))}
           for f in sp.fit.flights]
     for name in sorted(set(candidates or ()) & set(NOT_FITTED)):
         say(f"candidate {name}: not fitted, {NOT_FITTED[name]}")

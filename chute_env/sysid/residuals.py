@@ -251,15 +251,27 @@ def _acf(x: np.ndarray, kmax: int) -> np.ndarray:
     return np.array([np.dot(x[k:], x[:len(x) - k]) / d for k in range(kmax + 1)])
 
 
+def _density(flight: Flight) -> np.ndarray:
+    return np.array([air_density(z, flight.temperature_offset_k, ATMOSPHERE_MODELS[flight.atmosphere])
+                     for z in flight.pos_u[:, 2]])
+
+
+def vertical_air_needed(flight: Flight, sp: np.ndarray, rho: np.ndarray | None = None) -> np.ndarray:
+    """w_missing (m/s, up > 0): the vertical air that the model's steady descent (``sp``) needs to match the
+    measured descent rate, on the flight's grid; ``rho`` the density there (kg/m^3), computed when not given."""
+    v = SystemVector(sp)
+    rho = _density(flight) if rho is None else rho
+    v_steady = np.array([dyn.steady_descent_speed(v.mass_kg, v.gravity_mps2, r, v.k_cd0 * v.cd0_bar, v.s0_m2)
+                         for r in rho])
+    return flight.vel_u[:, 2] + v_steady
+
+
 def equation_errors(flight: Flight, sp: np.ndarray) -> dict[str, np.ndarray]:
     """Equation-error residuals from the smoothed measured states for the model parameter vector ``sp`` (see the
     module docstring), with the model's own steady descent and Eq. 23 (:mod:`chute_env.dynamics`)."""
     v = SystemVector(sp)
-    rho = np.array([air_density(z, flight.temperature_offset_k, ATMOSPHERE_MODELS[flight.atmosphere])
-                    for z in flight.pos_u[:, 2]])
-    v_steady = np.array([dyn.steady_descent_speed(v.mass_kg, v.gravity_mps2, r, v.k_cd0 * v.cd0_bar, v.s0_m2)
-                         for r in rho])
-    out = {"w_missing": flight.vel_u[:, 2] + v_steady}
+    rho = _density(flight)
+    out = {"w_missing": vertical_air_needed(flight, sp, rho)}
     if np.all(np.isfinite(flight.rates_b[:, 2])):
         izt = v.i_zz + rho * v.alpha66
         # Eq. 23 with the measured riser state; dynamic pressure from the descent rate (still-air assumption).
