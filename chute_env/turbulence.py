@@ -25,18 +25,27 @@ local mean wind's horizontal direction (north when calm), v horizontal and 90 de
 field is crossed at the airspeed.
 
 ``path`` (the default): the field a canopy actually crosses. A canopy drifts with the air, so its path through the
-field is its air-relative velocity, nearly vertical at the descent rate. By Taylor's hypothesis along that path,
-the component along the path gets the longitudinal (first-order) form and the two across it the transverse (second-
-order) forms; each axis takes the specification's intensity and scale of the physical components it is made of
-(weights the squares of its ENU direction cosines: for a vertical path, sigma_w and L_w along it, sigma_u, L_u
-across). A slow body sees the eddies change in time as much as it crosses them, so the frozen field also decays:
-eddies live about one turnover time T = L / sigma (the Lagrangian integral time of the energy-containing eddies is
-of that order: the Lagrangian length scale is the integral time times the rms velocity; Tennekes & Lumley, A First
-Course in Turbulence, 1972), which multiplies the spatial correlation by exp(-t / T); the filters then run at the
-crossing rate (V + sigma) / L instead of V / L -- exact for the longitudinal form, the closest Dryden form for the
-transverse ones (a documented approximation). The transverse axes are east/north made orthogonal to the path, not
-tied to its small horizontal component, which turns with every pendulum swing. This is a rebuilt model (no flight
-spectrum of a canopy's gusts in the sources), chosen for its stated properties, tested.
+field is its velocity relative to the mean air, nearly vertical at the descent rate. By Taylor's hypothesis along a
+vertical path, the vertical gust gets the longitudinal (first-order) form with sigma_w and L_w, the two horizontal
+ones the transverse (second-order) forms with sigma_u and L_u. A slow body sees the eddies change in time as much as
+it crosses them, so the frozen field also decays: eddies live about one turnover time T = L / sigma (the Lagrangian
+integral time of the energy-containing eddies is of that order: the Lagrangian length scale is the integral time
+times the rms velocity; Tennekes & Lumley, A First Course in Turbulence, 1972), which multiplies the spatial
+correlation by exp(-t / T); the filters then run at the crossing rate (V + sigma) / L instead of V / L, V the speed
+relative to the mean air -- exact for the longitudinal form, the closest Dryden form for the transverse ones (a
+documented approximation).
+
+The gust's components are held on the fixed ENU axes; only the rate follows the path. Until session 14 the forms
+were laid along the path's own direction, the states riding on those axes. A canopy drifts with the horizontal
+gust, so that direction leans with the gust itself, by about sigma_u / V, and the axes carried part of the
+horizontal gust into the vertical one, always upward (about sigma_u^2 / V on each horizontal axis, as
+(g . e) e with e leaning along g): a mean updraft of 1.2-1.5 m/s at the light level (measured: 1.4-1.6 m/s from the
+filter alone, a canopy drifting with the gust at 7-9 m/s; 0.45-0.56 m/s for the same canopy moving only vertically,
+which is the loitering of a settling body). At a hover the path's direction is the pendulum's few tenths of a m/s,
+and a gust laid on it turned within a substep: a study drop diverged that way. The path of a canopy through the air
+stays within about 20 deg of the vertical (drive 2-3 m/s, the gust's drift about sigma_u, against 6-9 m/s of
+descent), where the vertical path's forms hold. This is a rebuilt model (no flight spectrum of a canopy's gusts in
+the sources), chosen for its stated properties, tested.
 """
 
 from __future__ import annotations
@@ -173,38 +182,14 @@ def dryden_step_path(
         gust_u[0] = gust_u[1] = gust_u[2] = 0.0
         return
     su, sv, sw, lu, lv, lw = dryden_scales(h_agl, severity)
-    speed = math.sqrt(v_rel_u[0] ** 2 + v_rel_u[1] ** 2 + v_rel_u[2] ** 2)
-    if speed > 1e-6:
-        e0, e1, e2 = v_rel_u[0] / speed, v_rel_u[1] / speed, v_rel_u[2] / speed
-    else:
-        e0, e1, e2 = 0.0, 0.0, -1.0
-    # t1: east made orthogonal to the path (north for a path along east), t2 = e x t1. A basis tied to the path's
-    # small horizontal component would turn with every pendulum swing and modulate the gust at twice its frequency;
-    # across a near-vertical path the two horizontal forms are alike (sigma_u = sigma_v, L_u = L_v), so a fixed
-    # reference costs nothing.
-    ref0, ref1 = (1.0, 0.0) if abs(e0) < 0.9 else (0.0, 1.0)
-    d = ref0 * e0 + ref1 * e1
-    t10, t11, t12 = ref0 - d * e0, ref1 - d * e1, -d * e2
-    tn = math.sqrt(t10 * t10 + t11 * t11 + t12 * t12)
-    t10, t11, t12 = t10 / tn, t11 / tn, t12 / tn
-    t20, t21, t22 = e1 * t12 - e2 * t11, e2 * t10 - e0 * t12, e0 * t11 - e1 * t10
-    axes = ((e0, e1, e2), (t10, t11, t12), (t20, t21, t22))
-    sig = np.empty(3)
-    rate = np.empty(3)
-    for k in range(3):
-        a0, a1, a2 = axes[k]
-        # the axis' intensity and scale from the physical components it is made of (u, v horizontal; w vertical)
-        s2 = (a0 * a0 + a1 * a1) * su * su + a2 * a2 * sw * sw
-        ll = (a0 * a0 + a1 * a1) * lu + a2 * a2 * lw
-        sig[k] = math.sqrt(s2)
-        rate[k] = (max(speed, 0.5) + sig[k]) / ll  # crossing plus decay over the turnover time L / sigma
-    state[0] = _first_order(state[0], rate[0], dt, noise[0])
-    state[1], state[2], y1 = _second_order(state[1], state[2], rate[1], dt, noise[1], noise[2])
-    state[3], state[4], y2 = _second_order(state[3], state[4], rate[2], dt, noise[3], noise[4])
-    g0, g1, g2 = sig[0] * state[0], sig[1] * y1, sig[2] * y2
-    gust_u[0] = g0 * e0 + g1 * t10 + g2 * t20
-    gust_u[1] = g0 * e1 + g1 * t11 + g2 * t21
-    gust_u[2] = g0 * e2 + g1 * t12 + g2 * t22
+    cross = max(math.sqrt(v_rel_u[0] ** 2 + v_rel_u[1] ** 2 + v_rel_u[2] ** 2), 0.5)
+    state[0] = _first_order(state[0], (cross + sw) / lw, dt, noise[0])  # crossing plus decay over L / sigma
+    state[1], state[2], y1 = _second_order(state[1], state[2], (cross + su) / lu, dt, noise[1], noise[2])
+    state[3], state[4], y2 = _second_order(state[3], state[4], (cross + sv) / lv, dt, noise[3], noise[4])
+    # the signs the earlier path-aligned axes had on a vertical path (along: down; across: east, south)
+    gust_u[0] = su * y1
+    gust_u[1] = -sv * y2
+    gust_u[2] = -sw * state[0]
 
 
 TURBULENCE_MODELS = {"aircraft": 0, "path": 1}

@@ -131,15 +131,21 @@ def test_replay_of_a_clean_drop_reproduces_it(tmp_path):
 
 @pytest.mark.parametrize("offset", [0.12, -0.4])
 def test_imu_clock_offset_is_recovered(tmp_path, offset):
-    write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 8,
-                         sensors=SensorConfig(imu_time_offset_s=offset))
-    f = load_flight(tmp_path / "d")
-    o = replay([f], [(0, ((AERO, AERO.values({})),))])[0]
-    est = estimate_imu_offset(f, o)
-    assert est.corr > 0.85 and 0.0 < est.se_s < 0.1
-    assert est.value_s == pytest.approx(offset, abs=0.08)
-    assert abs(est.value_s - offset) < 3.0 * est.se_s
-    assert est.applied == (abs(est.value_s) > 3.0 * est.se_s)
+    """On each of nine excited drops (seeds 1-9) the IMU clock offset comes back within 0.08 s, applied only where it
+    is more than 3 standard errors from zero, and so on most of them. (The stated error is small: over these 18
+    estimates the errors' RMS is about 1.5 of it, the largest 2.8.)"""
+    applied = 0
+    for seed in range(1, 10):
+        write_synthetic_drop(tmp_path / f"d{seed}", SCENARIO, make_controller("excite"), "excite", seed,
+                             sensors=SensorConfig(imu_time_offset_s=offset))
+        f = load_flight(tmp_path / f"d{seed}")
+        o = replay([f], [(0, ((AERO, AERO.values({})),))])[0]
+        est = estimate_imu_offset(f, o)
+        assert est.corr > 0.85 and est.se_s > 0.0
+        assert est.value_s == pytest.approx(offset, abs=0.08)
+        assert est.applied == (abs(est.value_s) > 3.0 * est.se_s)
+        applied += est.applied
+    assert applied >= 6
     if offset == -0.4:
         assert est.applied
 

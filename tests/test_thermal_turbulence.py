@@ -15,7 +15,9 @@ def _vertical_gust_correlation(system, w_up: float, lag_s: float, n: int = 24, u
     setups = [calm_setup(system, turbulence="light", thermals=th, rng=np.random.default_rng(900 + k))
               for k in range(n)]
     sim = fly(setups, until=until_s, decision_dt=0.5)
-    g = np.array([sim.trajectory(i)["wz"][:int(until_s / DT)] - w_up for i in range(n)])
+    wz = [sim.trajectory(i)["wz"] for i in range(n)]
+    m = min(int(until_s / DT), *(len(w) for w in wz))  # a drop may land first
+    g = np.array([w[:m] - w_up for w in wz])
     k = int(round(lag_s / DT))
     return float(1.0 - np.mean((g[:, k:] - g[:, :-k]) ** 2) / (2.0 * np.mean(g**2)))
 
@@ -29,5 +31,6 @@ def test_a_canopy_in_an_updraft_crosses_the_eddies_at_its_airspeed(system):
     column, which the loader then refused as a unit error."""
     still = _vertical_gust_correlation(system, 0.0, 40.0)
     rising = _vertical_gust_correlation(system, 3.0, 40.0)
-    assert 0.4 < still < 0.75  # the path model's L / (V + sigma) of about a minute
+    # the first-order form's exp(-(V + sigma_w) t / L_w) over 40 s: about 0.5 at 1,500 m, 0.2 at 450 m, where L_w = h
+    assert 0.25 < still < 0.75
     assert abs(rising - still) < 0.05

@@ -4,8 +4,9 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 
-from chute_env.turbulence import FT, dryden_scales, dryden_step, stationary_state
+from chute_env.turbulence import FT, dryden_scales, dryden_step, dryden_step_path, stationary_state
 from chute_env.wind import WindProfile, mean_wind_at
 
 
@@ -140,3 +141,53 @@ def test_path_model_axes_do_not_swing_with_the_pendulum():
         gusts.append(g / np.linalg.norm(g))
     for g in gusts[1:]:
         assert np.degrees(np.arccos(np.clip(np.dot(g, gusts[0]), -1, 1))) < 5.0
+
+
+def test_a_hovering_canopy_keeps_its_gust():
+    """At a hover the gust does not turn with the few tenths of a m/s the pendulum gives the path: with the noise
+    off and a short step, a 9 m/s vertical gust stays vertical while the velocity relative to the air circles at
+    0.3 m/s and passes up through zero (with the forms laid along the path's direction, until session 14, it turned
+    into a downdraft within 0.05 s, and a study drop diverged)."""
+    from chute_env.turbulence import dryden_step_path
+
+    state = np.zeros(5)
+    state[0] = -4.0  # 4 sigma along the downward axis: an updraft of 4 sigma_w
+    g = np.zeros(3)
+    ups = []
+    for k in range(200):
+        a = 0.2 * k
+        v_rel = np.array([0.3 * math.cos(a), 0.3 * math.sin(a), -0.2 + 0.002 * k])
+        dryden_step_path(state, np.zeros(5), 1500.0, v_rel, 0, 1e-6, g)
+        ups.append(g[2] / np.linalg.norm(g))
+    assert min(ups) > 0.95
+
+
+@njit
+def _mean_vertical_gust(v_descent, h, dt, noise, state, drift):
+    """The path model's mean vertical gust met by a kinematic canopy descending at v_descent (m/s) through the air
+    at height h (m), moving with the horizontal gust when drift is 1 (as a canopy does) or not at all when 0."""
+    g, v, acc = np.zeros(3), np.zeros(3), 0.0
+    for k in range(noise.shape[0]):
+        v[0], v[1], v[2] = drift * g[0], drift * g[1], -v_descent + g[2]
+        dryden_step_path(state, noise[k], h, v, 0, dt, g)
+        acc += g[2]
+    return acc / noise.shape[0]
+
+
+def test_path_model_mean_updraft_is_the_loitering_of_a_settling_body():
+    """A canopy sinking at V through the frozen field crosses updrafts more slowly than downdrafts, so it meets a
+    mean updraft; at rate (V - g + sigma_w) / L_w the time spent at gust g goes as 1 / rate, and the mean is
+    sigma_w E[z / a(z)] / E[1 / a(z)] over the unit normal z (0.48 m/s at V = 9 m/s, 1,200 m). Drifting with the
+    horizontal gust must not add to it: with the forms laid along the path's own direction (until session 14) the
+    drift leaned the axes with the gust and raised the mean updraft to 1.4 m/s. 2,000,000 steps of 0.05 s (about
+    2,000 correlation times) per case; the mean's standard error is about 0.07 m/s."""
+    h, v_d, dt, n = 1200.0, 9.0, 0.05, 2_000_000
+    su, sv, sw, lu, lv, lw = dryden_scales(h, 0)
+    z = np.linspace(-8.0, 8.0, 20001)
+    wgt = np.exp(-0.5 * z * z) / (np.maximum(v_d - sw * z, 0.5) + sw)
+    expected = sw * np.sum(z * wgt) / np.sum(wgt)
+    rng = np.random.default_rng(5)
+    still = _mean_vertical_gust(v_d, h, dt, rng.standard_normal((n, 5)), stationary_state(rng), 0.0)
+    drifting = _mean_vertical_gust(v_d, h, dt, rng.standard_normal((n, 5)), stationary_state(rng), 1.0)
+    assert still == pytest.approx(expected, abs=0.25)
+    assert drifting < expected + 0.25
