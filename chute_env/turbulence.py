@@ -37,9 +37,10 @@ documented approximation).
 
 The gust's components are held on the fixed ENU axes; only the rate follows the path. Until session 14 the forms
 were laid along the path's own direction, the states riding on those axes. A canopy drifts with the horizontal
-gust, so that direction leans with the gust itself, by about sigma_u / V, and the axes carried part of the
-horizontal gust into the vertical one, always upward (about sigma_u^2 / V on each horizontal axis, as
-(g . e) e with e leaning along g): a mean updraft of 1.2-1.5 m/s at the light level (measured: 1.4-1.6 m/s from the
+gust, so that direction leans with the gust itself, and the axes carried part of the horizontal gust into the
+vertical one, always upward: a path leaning east by g_e / V tips the transverse axis made orthogonal to it up by
+the same angle, so the east gust g_e on that axis adds g_e^2 / V to the vertical (sigma_u^2 / V per horizontal
+axis, on average): a mean updraft of 1.2-1.5 m/s at the light level (measured: 1.4-1.6 m/s from the
 filter alone, a canopy drifting with the gust at 7-9 m/s; 0.45-0.56 m/s for the same canopy moving only vertically,
 which is the loitering of a settling body). At a hover the path's direction is the pendulum's few tenths of a m/s,
 and a gust laid on it turned within a substep: a study drop diverged that way. The path of a canopy through the air
