@@ -1,6 +1,7 @@
 name: landing_ppo
 env_id: chute_env/Landing-v0
 env_kwargs: {}
+backend: sb3
 algo: PPO
 policy: MlpPolicy
 policy_kwargs:
@@ -17,7 +18,7 @@ normalize:
   norm_reward: true
   clip_obs: 10.0
   clip_reward: 10.0
-total_timesteps: 4000000
+total_timesteps: 6000000
 hyperparams:
   n_steps: 256
   batch_size: 1024
@@ -30,7 +31,7 @@ hyperparams:
 eval:
   freq_steps: 250000
   seed: 900000
-  episodes: 60
+  episodes: 100
   deterministic: true
 checkpoint_freq_steps: 250000
 seed: 0
@@ -39,3 +40,4 @@ rerun:
   enabled: false
   every_n_evals: 5
   live: false
+fan_out: null
