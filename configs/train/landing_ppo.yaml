@@ -7,7 +7,7 @@ n_envs: 32
 vectorization: native
 observation_frame: heading
 normalize: {enabled: true, norm_obs: true, norm_reward: true}
-total_timesteps: 4000000
+total_timesteps: 6000000
 hyperparams:
   n_steps: 256
   batch_size: 1024
@@ -17,7 +17,7 @@ hyperparams:
   gae_lambda: 0.95
   ent_coef: 0.005
   clip_range: 0.2
-eval: {freq_steps: 250000, seed: 900000, episodes: 60}
+eval: {freq_steps: 250000, seed: 900000, episodes: 100}
 checkpoint_freq_steps: 250000
 seed: 0
 torch_threads: 2
