@@ -132,7 +132,7 @@ def test_replay_of_a_clean_drop_reproduces_it(tmp_path):
 @pytest.mark.parametrize("offset", [0.12, -0.4])
 def test_imu_clock_offset_is_recovered(tmp_path, offset):
     """On each of nine excited drops (seeds 1-9) the IMU clock offset comes back within 0.08 s, applied only where it
-    is more than 3 standard errors from zero, and so on most of them. (The stated error is small: over these 18
+    is more than 3 standard errors from zero, and so on most of them (the larger offset on all but one). (The stated error is small: over these 18
     estimates the errors' RMS is about 1.5 of it, the largest 2.8.)"""
     applied = 0
     for seed in range(1, 10):
@@ -145,9 +145,7 @@ def test_imu_clock_offset_is_recovered(tmp_path, offset):
         assert est.value_s == pytest.approx(offset, abs=0.08)
         assert est.applied == (abs(est.value_s) > 3.0 * est.se_s)
         applied += est.applied
-    assert applied >= 6
-    if offset == -0.4:
-        assert est.applied
+    assert applied >= (8 if offset == -0.4 else 6)  # measured: 8 and 6 of 9
 
 
 @pytest.mark.parametrize("latency", [0.0, 0.4])
