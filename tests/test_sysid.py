@@ -132,8 +132,8 @@ def test_replay_of_a_clean_drop_reproduces_it(tmp_path):
 @pytest.mark.parametrize("offset", [0.12, -0.4])
 def test_imu_clock_offset_is_recovered(tmp_path, offset):
     """On each of nine excited drops (seeds 1-9) the IMU clock offset comes back within 0.08 s, applied only where it
-    is more than 3 standard errors from zero, and so on most of them (the larger offset on all but one). (The stated error is small: over these 18
-    estimates the errors' RMS is about 1.5 of it, the largest 2.8.)"""
+    is more than 3 standard errors from zero, and so on most of them (the larger offset on all but one). The stated
+    error is small: over these 18 estimates the errors' RMS is about 1.5 of it, the largest 2.8."""
     applied = 0
     for seed in range(1, 10):
         write_synthetic_drop(tmp_path / f"d{seed}", SCENARIO, make_controller("excite"), "excite", seed,
