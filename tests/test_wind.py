@@ -101,8 +101,6 @@ def test_path_model_gusts_along_a_vertical_path():
     """The ``path`` model on a vertical descent at V: the vertical gust is the path's longitudinal component
     (sigma_w, first-order, correlation exp(-(V + sigma_w) tau / L_w)), the horizontal ones are transverse (sigma_u,
     correlation 1/2 exp(-1) at tau = L_u / (V + sigma_u)); std within 10 %, correlations within 10 %."""
-    from chute_env.turbulence import dryden_step_path
-
     rng = np.random.default_rng(11)
     h, v_air, dt = 600.0, 8.0, 0.5
     su, sv, sw, lu, lv, lw = dryden_scales(h, 0)
@@ -130,8 +128,6 @@ def test_path_model_gusts_along_a_vertical_path():
 def test_path_model_axes_do_not_swing_with_the_pendulum():
     """Across a near-vertical path the transverse axes stay put when the path tilts by a few degrees (a basis
     tied to the path's small horizontal component would turn with every swing and modulate the gust)."""
-    from chute_env.turbulence import dryden_step_path
-
     gusts = []
     for tilt_deg, az_deg in ((0.0, 0.0), (4.0, 0.0), (4.0, 90.0), (4.0, 200.0)):
         t, a = math.radians(tilt_deg), math.radians(az_deg)
@@ -148,8 +144,6 @@ def test_a_hovering_canopy_keeps_its_gust():
     off and a short step, a 9 m/s vertical gust stays vertical while the velocity relative to the air circles at
     0.3 m/s and passes up through zero (with the forms laid along the path's direction, until session 14, it turned
     into a downdraft within 0.05 s, and a study drop diverged)."""
-    from chute_env.turbulence import dryden_step_path
-
     state = np.zeros(5)
     state[0] = -4.0  # 4 sigma along the downward axis: an updraft of 4 sigma_w
     g = np.zeros(3)

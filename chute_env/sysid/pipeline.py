@@ -396,8 +396,10 @@ def drag_far_from_declared(k_cd0: float, declared: float) -> str | None:
     drop is read as drag: a broad vertical-air column that every drop crosses (absorbed at 0.66-2.0 for the
     paper's 1.2 in the thermal campaigns missed by the study), a payload mass or a canopy other than declared.
     Without such a cause the study's 83 campaigns of earlier sessions (every other case, 0.3 of the MIL-spec
-    turbulence) fitted 1.05-1.31, at most 12.5 % off. At the full MIL-spec level it also fires without one: the
-    canopy meets a mean updraft there (docs/model.md), and 12 of the 20 campaigns of session 13 were flagged."""
+    turbulence) fitted 1.05-1.31, at most 12.5 % off. At the full MIL-spec level it also fires without one: 12 of
+    the 20 campaigns of session 13 were flagged, most of it a spurious mean updraft of the turbulence model then
+    (docs/model.md), and on the fixed model 8 of 20 (session 14): one thermal, and 7 of the 10 of one seed whose
+    drops meet mean vertical gusts of up to 1.8 m/s over a whole descent."""
     off = k_cd0 / declared - 1.0
     if abs(off) <= K_CD0_FAR:
         return None
