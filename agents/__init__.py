@@ -4,7 +4,7 @@ Importing the package registers the built-in controllers (their modules register
 :func:`chute_env.agents.base.register`); :func:`make_controller` builds one by name.
 """
 
-from chute_env.agents import heuristic, mpc, rllib_policy, sb3_policy, simple  # noqa: F401  (register the built-ins)
+from chute_env.agents import handover, heuristic, mpc, rllib_policy, sb3_policy, simple  # noqa: F401  (register the built-ins)
 from chute_env.agents.base import CONTROLLERS, Controller, make_controller
 
 __all__ = ["Controller", "make_controller", "CONTROLLERS"]

@@ -140,13 +140,15 @@ class MPCControl(Controller):
         pressure = pressure_from_relative_length(o[:, OBS_INDEX["l1"]:OBS_INDEX["l4"] + 1])
         return x, pressure
 
-    def _rollout(self, o: np.ndarray) -> np.ndarray:
-        """Index of the best sequence per drop."""
+    def _rollout(self, o: np.ndarray, plan: np.ndarray) -> np.ndarray:
+        """Index of the best sequence per drop (meaningful where ``plan``; the other drops' rollouts are stopped
+        at once, so they cost nothing)."""
         n, k, m = len(o), len(self.sequences), max(1, self.samples)
         sim = self._sim
         x, pressure = self._states_from_obs(o)
         sim.restart_drops(range(sim.n), np.repeat(x, k * m, axis=0), np.repeat(pressure, k * m, axis=0),
                           actions=np.repeat(self._prev_action, k * m))
+        sim.stop_drops(np.repeat(~plan, k * m))
         if self.samples:  # (drop, sample, sequence) order: each drop's sequences fly its samples' winds
             nodes_agl = sim.wind_nodes_msl.reshape(n, m * k, -1)[:, 0] - self._z_ground[:, None]
             profiles = self._error_profiles(o[:, OBS_INDEX["h_agl"]], nodes_agl)
@@ -194,9 +196,14 @@ class MPCControl(Controller):
             draws += [mean[:, None] + dev, mean[:, None] - dev]
         return np.concatenate(draws, axis=1)
 
-    def act_batch(self, obs):
+    def act_batch(self, obs, active: np.ndarray | None = None, previous: np.ndarray | None = None):
+        """Actions (N,) for observation rows (N, N_OBS). ``active`` (N,) bool, default all: the drops this planner
+        commands; the others only update its wind estimate (their rows of the result are neutral) and replan as
+        soon as they become active. ``previous`` (N,): the commands the drops actually held since the last call,
+        when another controller gave them (the rollouts start from them and count a change as an actuation)."""
         o = np.asarray(obs, dtype=float)
         n = len(o)
+        active = np.ones(n, dtype=bool) if active is None else np.asarray(active, dtype=bool)
         if self._sim is None:
             self._build(n)
             self._prev_action = np.zeros(n, dtype=np.int64)
@@ -206,13 +213,16 @@ class MPCControl(Controller):
             self._estimator.update(o)
         else:
             self._wind_err += self.alpha * (measured_wind_error(o) - self._wind_err)
-        replan = self._since >= self.replan_s - 1e-9
+        if previous is not None:
+            self._prev_action = np.asarray(previous, dtype=np.int64).reshape(n)
+        self._since = np.where(active, self._since, np.inf)  # an inactive drop replans when it becomes active
+        replan = active & (self._since >= self.replan_s - 1e-9)
         if replan.any():
-            self._plan = np.where(replan, self._rollout(o), self._plan)
+            self._plan = np.where(replan, self._rollout(o, replan), self._plan)
             self._since = np.where(replan, 0.0, self._since)
         acts = np.array([self.sequences[i][0] for i in self._plan])
         hold = np.array([self.sequences[i][1] for i in self._plan])
-        out = np.where(self._since < hold - 1e-9, acts, 0).astype(np.int64)
+        out = np.where(active & (self._since < hold - 1e-9), acts, 0).astype(np.int64)
         self._since = self._since + self.decision_dt
         self._prev_action = out
         return out

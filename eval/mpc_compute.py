@@ -25,10 +25,10 @@ class _TimedMPC(MPCControl):
         super().__init__(**kwargs)
         self.spent = spent
 
-    def _rollout(self, o):
+    def _rollout(self, o, plan):
         t = time.perf_counter()
-        best = super()._rollout(o)
-        self.spent.append((time.perf_counter() - t, len(o)))
+        best = super()._rollout(o, plan)
+        self.spent.append((time.perf_counter() - t, int(np.count_nonzero(plan))))
         return best
 
 

@@ -73,6 +73,46 @@ def test_mpc_needs_the_forecast_info():
         ctrl.act_batch(obs[None])
 
 
+def test_mpc_plans_only_its_active_drops():
+    """With ``active`` the MPC commands only those drops (the others neutral) and plans them exactly as it would
+    with every drop active: the drops' rollouts are independent, the inactive ones stopped before they fly."""
+    from gymnasium.utils import seeding
+
+    from chute_env.agents.mpc import MPCControl
+    from chute_env.envs.core import LandingCore
+    from chute_env.scenario import load_scenario
+
+    core = LandingCore(load_scenario("landing"), 3, record=False)
+    obs = core.reset_drops(range(3), [seeding.np_random(s)[0] for s in (30300, 30301, 30302)])
+    infos = [core.episode_info(i) for i in range(3)]
+    masked, full = MPCControl(), MPCControl()
+    masked.reset(0, infos)
+    full.reset(0, infos)
+    active = np.array([True, False, True])
+    commanded = 0
+    for _ in range(12):
+        a_masked, a_full = masked.act_batch(obs, active=active), full.act_batch(obs)
+        assert a_masked[1] == 0 and np.array_equal(a_masked[active], a_full[active])
+        commanded += int(np.count_nonzero(a_masked))
+        obs, *_ = core.step(a_masked)
+    assert commanded > 0  # the check compared plans, not two neutral records
+
+
+def test_handover_is_the_policy_above_and_the_mpc_below():
+    """The handover controller flies exactly as its policy when the handover is at the ground, exactly as the MPC
+    when it is above the release, and as neither with the shipped 150 m (on 4 frozen Landing-v0 drops)."""
+    seeds = list(range(30200, 30204))
+
+    def miss(name, **kwargs):
+        return fly_test_set("landing", ControllerEntry(name=name, kwargs=kwargs), seeds, 4)["miss"]
+
+    policy, mpc = miss("sb3", policy="landing_wind"), miss("mpc")
+    assert np.array_equal(miss("handover", handover_agl_m=0.0), policy)
+    assert np.array_equal(miss("handover", handover_agl_m=15000.0), mpc)
+    shipped = miss("handover")
+    assert not np.array_equal(shipped, policy) and not np.array_equal(shipped, mpc)
+
+
 def test_robust_mpc_draws_the_wind_errors_the_estimator_predicts():
     """The sampled error profiles of the robust MPC (wind_samples) have, node by node, the mean and standard
     deviation of the wind estimator's own prediction below the present altitude (WindEstimator.error_below, in

@@ -9,6 +9,7 @@ controllers:
   - {name: mpc}
   - {name: sb3}    # the shipped PPO policy (chute_env/policies/landing), checksum-verified
   - {name: sb3, label: sb3_wind, kwargs: {policy: landing_wind}}  # PPO trained on Landing-v1 (wind estimate)
+  - {name: handover}  # sb3_wind above 150 m above the ground, the MPC below (chute_env.agents.handover)
 drops: 200
 seed: 10000
 batch_size: 200
