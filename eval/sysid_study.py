@@ -124,10 +124,10 @@ def _measured_temperature(rep: dict, paths: list[Path]) -> list[dict]:
     for p in paths:
         got = rep["temperature"]["per_drop"][p.name]
         true = json.loads((p / "truth.json").read_text())["temperature_offset_k"]
-        half = 1.96 * (got["se_k"] if got["se_k"] is not None else math.inf)
+        lo, hi = got["ci95_k"] if got["ci95_k"] is not None else (-math.inf, math.inf)
+        half = (hi - lo) / 2.0
         out.append({"effect": "temperature_offset", "param": "offset_k", "true": true, "value": got["offset_k"],
-                    "ci95": [got["offset_k"] - half, got["offset_k"] + half],
-                    "inside": bool(abs(got["offset_k"] - true) <= half),
+                    "ci95": [lo, hi], "inside": bool(lo <= true <= hi),
                     "close": bool(abs(got["offset_k"] - true) <= max(1.5 * half, 1.0))})
     return out
 

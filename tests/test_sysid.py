@@ -279,6 +279,26 @@ def test_sysid_rejects_unknown_candidates(one_drop, capsys):
     assert "unknown candidate effect(s) ['wobble']" in capsys.readouterr().err
 
 
+def test_the_sondes_temperature_interval_holds_the_truth_95_percent_of_the_time():
+    """The reported interval of a sounding's temperature offset (16 levels with 0.5 K noise, as synth-drop writes
+    for the sysid scenario's 100 m spacing) holds the truth in 95 % of 4,000 soundings; +-1.96 standard errors,
+    the interval before session 15, holds it in about 93 %, below 0.94."""
+    from chute_env.atmosphere import isa_temperature_pressure, measured_temperature_offset
+    from chute_env.sysid.pipeline import mean_interval
+
+    rng = np.random.default_rng(3)
+    z = np.arange(150.0, 1750.0, 100.0)
+    t_isa = np.array([isa_temperature_pressure(h)[0] for h in z])
+    held = held_196 = 0
+    for _ in range(4000):
+        mean, se, n = measured_temperature_offset(z, t_isa + 12.0 + rng.normal(0.0, 0.5, z.size))
+        lo, hi = mean_interval(mean, se, n)
+        held += lo <= 12.0 <= hi
+        held_196 += abs(mean - 12.0) <= 1.96 * se
+    assert n == 16 and 0.94 <= held / 4000 <= 0.96
+    assert held_196 / 4000 < 0.94
+
+
 def test_the_sondes_temperature_gives_the_offset_and_without_it_none_is_claimed(one_drop, tmp_path):
     """A sonde that measures temperature (synth-drop sonde_temperature) gives the day's offset, a hidden +12 K, to
     within its error, and the loader uses it instead of the declared one; the pipeline never fits the offset

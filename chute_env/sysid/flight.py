@@ -76,6 +76,7 @@ class Flight:
     gps_latency_s: float = 0.0
     temperature_source: str = "declared"  # "sonde": measured along the flight's altitudes (wind.csv temperature_k)
     temperature_offset_se_k: float | None = None  # its standard error (sonde only)
+    temperature_levels: int | None = None  # the sonde levels it was measured on (sonde only)
 
     def segment(self, i0: int, i1: int, name: str) -> Flight:
         """The grid samples i0..i1-1 as a flight of their own (a replay of it starts at t[i0], on the log clock)."""
@@ -273,6 +274,7 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
         temperature_offset_k=float(atm.get("temperature_offset_k", 0.0)), atmosphere=str(atm.get("model", "isa")),
         temperature_source=atm.get("temperature_source", "declared"),
         temperature_offset_se_k=atm.get("temperature_offset_se_k"),
+        temperature_levels=atm.get("temperature_levels"),
         imu_offset_s=0.0,
         notes=notes, _imu_splines=(eul_spl, rate_spl), _gps_splines=(pos_spl, vel_spl),
         _gps_raw=raw,
@@ -362,7 +364,8 @@ def _measured_atmosphere(log: DropLog, wpath: Path, z_track: np.ndarray, notes: 
     declared = float(atm.get("temperature_offset_k", 0.0))
     notes.append(f"{wpath}: the sonde measures ISA {dt:+.2f} +- {se:.2f} K over {n} levels (declared "
                  f"{declared:+.2f} K); the measured offset is used")
-    return atm | {"temperature_offset_k": dt, "temperature_source": "sonde", "temperature_offset_se_k": se}
+    return atm | {"temperature_offset_k": dt, "temperature_source": "sonde", "temperature_offset_se_k": se,
+                  "temperature_levels": n}
 
 
 def _imu(tr: dict, tpath: Path, notes: list[str]):

@@ -525,13 +525,25 @@ def _smoothed_winds(sp: Split, structure: Structure) -> dict:
 
 
 def _temperature_report(flights: list[Flight]) -> dict:
-    """Where each drop's temperature offset comes from: measured by its sonde (with a standard error) or declared
-    in meta.json, which identification cannot check (:data:`NOT_FITTED`)."""
+    """Where each drop's temperature offset comes from: measured by its sonde (with a standard error and a 95 %
+    interval) or declared in meta.json, which identification cannot check (:data:`NOT_FITTED`). The interval is
+    Student's t at n - 1 degrees of freedom for the mean of n sonde levels: a sounding has tens of levels, and its
+    standard deviation is estimated from them (at 16 levels 1.96 would hold the truth 93 % of the time)."""
     measured = all(f.temperature_source == "sonde" for f in flights)
     return {"identifiable": measured,
             "note": "measured by the sondes" if measured else NOT_FITTED["temperature_offset"],
             "per_drop": {f.name: {"offset_k": f.temperature_offset_k, "source": f.temperature_source,
-                                  "se_k": f.temperature_offset_se_k} for f in flights}}
+                                  "se_k": f.temperature_offset_se_k, "levels": f.temperature_levels,
+                                  "ci95_k": mean_interval(f.temperature_offset_k, f.temperature_offset_se_k,
+                                                           f.temperature_levels)} for f in flights}}
+
+
+def mean_interval(mean: float, se: float | None, n: int | None) -> list[float] | None:
+    """95 % interval of a mean of n samples with standard error se (Student's t at n - 1); None when not measured."""
+    if se is None or n is None or n < 2 or not math.isfinite(se):
+        return None
+    half = float(stats.t.ppf(0.975, n - 1)) * se
+    return [mean - half, mean + half]
 
 
 def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progress=None,
