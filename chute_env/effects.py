@@ -32,10 +32,21 @@ from chute_env.kernel import SystemVector
 
 @dataclass(frozen=True)
 class Param:
+    """An effect parameter: default, closed bounds, unit. ``period``: an angle-like parameter whose values a period
+    apart are the same effect (a phase: 2 pi); identification fits it across its bounds' seam and states its
+    interval as an arc that may cross it (:mod:`chute_env.sysid.fit`)."""
+
     default: float
     bounds: tuple[float, float]
     unit: str
     description: str = ""
+    period: float | None = None
+
+    def wrap(self, value: float) -> float:
+        """``value`` moved by whole periods into [bounds[0], bounds[0] + period); unchanged without a period."""
+        if self.period is None:
+            return float(value)
+        return float(self.bounds[0] + (value - self.bounds[0]) % self.period)
 
 
 class Effect:
@@ -161,7 +172,7 @@ class Breathing(Effect):
                    "a 7 s period for the CPAS mains)")
     params = {"amplitude": Param(0.08, (0.0, 0.3), "-", "relative drag-area amplitude"),
               "frequency_hz": Param(0.15, (0.02, 1.0), "Hz"),
-              "phase_rad": Param(0.0, (-math.pi, math.pi), "rad")}
+              "phase_rad": Param(0.0, (-math.pi, math.pi), "rad", period=2.0 * math.pi)}
 
     def modify_params(self, sp, v):
         sp.breathing_amplitude, sp.breathing_frequency_hz = v["amplitude"], v["frequency_hz"]

@@ -102,8 +102,11 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
         for k, v in vals.items():
             if found and found["params"].get(k, {}).get("fitted"):
                 lo, hi = found["params"][k]["ci95"]
-                params.append({"effect": eff.name, "param": k, "true": v, "value": found["params"][k]["value"],
-                               "ci95": [lo, hi], "inside": bool(lo <= v <= hi)})
+                value, period = found["params"][k]["value"], eff.params[k].period
+                # a phase's interval is an arc: the truth counts at its turn nearest the fitted value
+                near = v if period is None else v + period * round((value - v) / period)
+                params.append({"effect": eff.name, "param": k, "true": v, "value": value,
+                               "ci95": [lo, hi], "inside": bool(lo <= near <= hi)})
     m = rep["metrics"]
     k_true = scenario.system.aero.k_cd0
     lo, hi = rep["factors"]["k_cd0"]["ci95"]

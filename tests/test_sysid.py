@@ -466,6 +466,36 @@ def test_held_out_costs_are_compared_on_the_reference_samples():
     assert on_reference_samples({"x": 1.0}, ref) == {"x": 1.0}  # constructed costs without counts
 
 
+def test_a_phase_is_fitted_across_its_seam_and_its_interval_is_an_arc(monkeypatch):
+    """A breathing phase whose truth is -3.10 rad, started at +3.0 rad: the search crosses +-pi (the bounds alone
+    pinned it at pi) and returns the truth wrapped into [-pi, pi); its interval is an arc about the value, not
+    clipped at pi; a jackknife whose refits fall on both sides of the seam gives the spread of the angles, not of
+    the numbers (about 6 rad)."""
+    from chute_env.sysid import fit as fitmod
+
+    monkeypatch.setattr(fitmod, "wind_basis", lambda f: None)
+    eff, truth = EFFECTS["breathing"], -3.10
+
+    class PhaseOnly(fitmod.Dataset):
+        def vectors(self, structures):
+            phases = [s.terms[1].values["phase_rad"] for s in structures]
+            return [np.tile([np.sin(p) - np.sin(truth), np.cos(p) - np.cos(truth)], 50) for p in phases]
+
+        def n_eff(self, v):
+            return float(len(v))
+
+    s = fitmod.Structure.base(free=()).with_term(fitmod.Term(eff, eff.values({"phase_rad": 3.0}), ("phase_rad",)))
+    assert fitmod.fit(PhaseOnly([object()] * 3), s).structure.theta()[0] == pytest.approx(truth, abs=1e-4)
+    at_seam = s.with_theta([3.1])
+    lo, hi = fitmod.FitResult(at_seam, 1.0, np.array([0.1]), 100.0).ci95()[0]
+    assert (lo, hi) == (pytest.approx(3.1 - 0.196, abs=1e-3), pytest.approx(3.1 + 0.196, abs=1e-3))
+    refits = iter([3.13, -3.13, 3.12])
+    monkeypatch.setattr(fitmod, "_refit_theta", lambda data, structure: np.array([next(refits)]))
+    se = fitmod.jackknife_se(fitmod.Dataset([object()] * 3), s.with_theta([3.14]))
+    spread = np.array([3.13, -3.13 + 2 * np.pi, 3.12])
+    assert se[0] == pytest.approx(np.sqrt(2 / 3 * np.sum((spread - spread.mean()) ** 2)))
+
+
 def test_jackknife_intervals_take_students_t_at_n_minus_one():
     """Four fitting drops give a jackknife of 3 degrees of freedom: the 95 % half-width is 3.18 standard errors,
     not 1.96; asymptotic errors (infinite dof) keep 1.96; the interval is clipped to the bounds."""

@@ -59,6 +59,26 @@ class Structure:
         b = np.array([self.terms[i].effect.params[k].bounds for i, k in self.free], dtype=float).reshape(-1, 2)
         return b[:, 0], b[:, 1]
 
+    def periods(self) -> np.ndarray:
+        """Each free parameter's period (NaN where it has none; a phase: 2 pi)."""
+        p = [self.terms[i].effect.params[k].period for i, k in self.free]
+        return np.array([math.nan if x is None else x for x in p], dtype=float)
+
+    def search_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The bounds the least squares searches: a periodic parameter's widened by half a period on each side, so an
+        optimum at the seam (a phase near +-pi) is an interior point and not a bound the search is pinned at."""
+        lo, hi = self.bounds()
+        half = np.nan_to_num(self.periods() / 2.0)
+        return lo - half, hi + half
+
+    def wrapped(self) -> Structure:
+        """A copy with every periodic parameter moved by whole periods into its bounds."""
+        out = Structure([Term(t.effect, dict(t.values), t.free) for t in self.terms])
+        for t in out.terms:
+            for k in t.free:
+                t.values[k] = t.effect.params[k].wrap(t.values[k])
+        return out
+
     def with_theta(self, theta) -> Structure:
         out = Structure([Term(t.effect, dict(t.values), t.free) for t in self.terms])
         for (i, k), v in zip(self.free, theta, strict=True):
@@ -138,8 +158,11 @@ class FitResult:
     def ci95(self) -> list[tuple[float, float]]:
         """95 % intervals, clipped to the bounds: Student's t quantile at ``dof`` (Miller 1974: a jackknife's
         error of n pseudo-values has n - 1 degrees of freedom; with four fitting drops the quantile is 3.18, not
-        1.96)."""
+        1.96). A periodic parameter's interval is an arc about its value, not clipped: (3.0, 3.3) for a phase holds
+        -3.1 as well."""
         lo, hi = self.structure.bounds()
+        periodic = np.isfinite(self.structure.periods())
+        lo, hi = np.where(periodic, -np.inf, lo), np.where(periodic, np.inf, hi)
         th = self.structure.theta()
         dof = np.full(len(th), math.inf) if self.dof is None else np.asarray(self.dof, dtype=float)
         q = np.where(np.isfinite(dof), stats.t.ppf(0.975, np.where(np.isfinite(dof), dof, 1.0)), stats.norm.ppf(0.975))
@@ -160,9 +183,11 @@ def effective_samples(v: np.ndarray) -> float:
 
 
 def fit(data: Dataset, structure: Structure, *, max_nfev: int = MAX_NFEV) -> FitResult:
-    """Bounded least squares over the structure's free parameters from its current values."""
-    lo, hi = structure.bounds()
-    width = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    """Bounded least squares over the structure's free parameters from its current values; periodic parameters are
+    searched across their seam (:meth:`Structure.search_bounds`) and returned wrapped into their bounds."""
+    b_lo, b_hi = structure.bounds()
+    width = np.where(np.isfinite(b_hi - b_lo), b_hi - b_lo, 1.0)
+    lo, hi = structure.search_bounds()
     theta0 = structure.theta()
     if not np.all(np.isfinite(theta0)):
         raise ValueError(f"fit: non-finite starting values {dict(zip(structure.free, theta0, strict=True))}")
@@ -192,7 +217,7 @@ def fit(data: Dataset, structure: Structure, *, max_nfev: int = MAX_NFEV) -> Fit
 
     sol = optimize.least_squares(fun, theta0, jac=jac, bounds=(lo, hi), x_scale=width, max_nfev=max_nfev,
                                  xtol=1e-6, ftol=1e-6)
-    best = structure.with_theta(sol.x)
+    best = structure.with_theta(sol.x).wrapped()
     v = fun(sol.x)
     n = int(np.count_nonzero(v))
     n_eff = data.n_eff(v)
@@ -222,7 +247,16 @@ def jackknife_se(data: Dataset, structure: Structure, run_many=None) -> np.ndarr
     subs = [Dataset([f for i, f in enumerate(data.flights) if i != k], data.scales, data.noise) for k in range(n)]
     refits = [(sub, structure) for sub in subs]
     est = np.array(run_many(_refit_theta, refits) if run_many else [_refit_theta(*a) for a in refits])
+    period = structure.periods()
+    ref = structure.theta()
+    # a periodic parameter's refits, wrapped into its bounds, taken as the nearest turn to the full fit's value
+    est = np.where(np.isfinite(period), ref + _signed_turn(est - ref, np.nan_to_num(period, nan=1.0)), est)
     return np.sqrt((n - 1) / n * np.sum((est - est.mean(axis=0)) ** 2, axis=0))
+
+
+def _signed_turn(d: np.ndarray, period: np.ndarray) -> np.ndarray:
+    """d moved by whole periods into [-period / 2, period / 2)."""
+    return (d + period / 2.0) % period - period / 2.0
 
 
 def best_start(data: Dataset, structures: list[Structure]) -> Structure:
