@@ -97,16 +97,7 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
     params = _measured_temperature(rep, paths) if hot else []
     if hot and rep["temperature"]["identifiable"] and all(p["close"] for p in params):
         claimed["temperature_offset"] = {"params": {}}
-    for eff, vals in effects:
-        found = claimed.get(eff.name)
-        for k, v in vals.items():
-            if found and found["params"].get(k, {}).get("fitted"):
-                lo, hi = found["params"][k]["ci95"]
-                value, period = found["params"][k]["value"], eff.params[k].period
-                # a phase's interval is an arc: the truth counts at its turn nearest the fitted value
-                near = v if period is None else v + period * round((value - v) / period)
-                params.append({"effect": eff.name, "param": k, "true": v, "value": value,
-                               "ci95": [lo, hi], "inside": bool(lo <= near <= hi)})
+    params += _fitted_params(effects, claimed)
     m = rep["metrics"]
     k_true = scenario.system.aero.k_cd0
     lo, hi = rep["factors"]["k_cd0"]["ci95"]
@@ -119,6 +110,22 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
             "unexplained": rep["unexplained"], "remaining": rep["remaining"], "params": params,
             "heldout_before": m["before"]["heldout"], "heldout_after": m["after"]["heldout"], "wall_s": wall,
             "attribution": [[{k: c[k] for k in ATTRIBUTION_KEYS if k in c} for c in rd] for rd in rep["attribution"]]}
+
+
+def _fitted_params(effects, claimed: dict) -> list[dict]:
+    """Each injected parameter that the report fitted, against its 95 % interval."""
+    params = []
+    for eff, vals in effects:
+        found = claimed.get(eff.name)
+        for k, v in vals.items():
+            if found and found["params"].get(k, {}).get("fitted"):
+                lo, hi = found["params"][k]["ci95"]
+                value, period = found["params"][k]["value"], eff.params[k].period
+                # a phase's interval is an arc: the truth counts at its turn nearest the fitted value
+                near = v if period is None else v + period * round((value - v) / period)
+                params.append({"effect": eff.name, "param": k, "true": v, "value": value,
+                               "ci95": [lo, hi], "inside": bool(lo <= near <= hi)})
+    return params
 
 
 def _measured_temperature(rep: dict, paths: list[Path]) -> list[dict]:
