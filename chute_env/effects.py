@@ -48,6 +48,13 @@ class Param:
             return float(value)
         return float(self.bounds[0] + (value - self.bounds[0]) % self.period)
 
+    def nearest_turn(self, value, ref):
+        """``value`` (a number or an array) moved by whole periods to within half a period of ``ref``; unchanged
+        without a period."""
+        if self.period is None:
+            return value
+        return ref + (np.asarray(value) - ref + self.period / 2.0) % self.period - self.period / 2.0
+
 
 class Effect:
     """Base class of an effect; subclasses set ``name``, ``description``, ``params`` and override the hooks."""

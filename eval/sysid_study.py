@@ -120,9 +120,9 @@ def _fitted_params(effects, claimed: dict) -> list[dict]:
         for k, v in vals.items():
             if found and found["params"].get(k, {}).get("fitted"):
                 lo, hi = found["params"][k]["ci95"]
-                value, period = found["params"][k]["value"], eff.params[k].period
+                value = found["params"][k]["value"]
                 # a phase's interval is an arc: the truth counts at its turn nearest the fitted value
-                near = v if period is None else v + period * round((value - v) / period)
+                near = float(eff.params[k].nearest_turn(v, value))
                 params.append({"effect": eff.name, "param": k, "true": v, "value": value,
                                "ci95": [lo, hi], "inside": bool(lo <= near <= hi)})
     return params

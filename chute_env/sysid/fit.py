@@ -59,10 +59,13 @@ class Structure:
         b = np.array([self.terms[i].effect.params[k].bounds for i, k in self.free], dtype=float).reshape(-1, 2)
         return b[:, 0], b[:, 1]
 
+    def free_params(self) -> list:
+        """The :class:`~chute_env.effects.Param` of each free parameter, in :attr:`free` order."""
+        return [self.terms[i].effect.params[k] for i, k in self.free]
+
     def periods(self) -> np.ndarray:
         """Each free parameter's period (NaN where it has none; a phase: 2 pi)."""
-        p = [self.terms[i].effect.params[k].period for i, k in self.free]
-        return np.array([math.nan if x is None else x for x in p], dtype=float)
+        return np.array([math.nan if p.period is None else p.period for p in self.free_params()], dtype=float)
 
     def search_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """The bounds the least squares searches: a periodic parameter's widened by half a period on each side, so an
@@ -247,16 +250,10 @@ def jackknife_se(data: Dataset, structure: Structure, run_many=None) -> np.ndarr
     subs = [Dataset([f for i, f in enumerate(data.flights) if i != k], data.scales, data.noise) for k in range(n)]
     refits = [(sub, structure) for sub in subs]
     est = np.array(run_many(_refit_theta, refits) if run_many else [_refit_theta(*a) for a in refits])
-    period = structure.periods()
+    # a periodic parameter's refits, wrapped into its bounds, taken at the turn nearest the full fit's value
     ref = structure.theta()
-    # a periodic parameter's refits, wrapped into its bounds, taken as the nearest turn to the full fit's value
-    est = np.where(np.isfinite(period), ref + _signed_turn(est - ref, np.nan_to_num(period, nan=1.0)), est)
+    est = np.column_stack([p.nearest_turn(est[:, j], ref[j]) for j, p in enumerate(structure.free_params())])
     return np.sqrt((n - 1) / n * np.sum((est - est.mean(axis=0)) ** 2, axis=0))
-
-
-def _signed_turn(d: np.ndarray, period: np.ndarray) -> np.ndarray:
-    """d moved by whole periods into [-period / 2, period / 2)."""
-    return (d + period / 2.0) % period - period / 2.0
 
 
 def best_start(data: Dataset, structures: list[Structure]) -> Structure:
