@@ -25,7 +25,8 @@ so K = 1 plans with the filter's mean profile alone) and common to all sequences
 compared on the same winds. Compute grows with K: K rollouts per sequence (25 sequences by default) per drop and
 replan. ``wind_measurement_std_mps`` is the filter's sqrt R. Measured on development seeds (docs/guidance.md), neither
 the filter's mean profile nor the sampled profiles planned better than the low-passed error, so K = 0 stays the
-default.
+default. With ``gust_state`` the filter also carries the gust met now (the reset info's ``turbulence_forecast``),
+which the rollouts see fade below over its integral scale instead of holding to the ground.
 
 It needs the forecast (wind and temperature), the drop-zone elevation and the rigged payload mass, which a real
 system has from its dropsonde and mission plan: :meth:`reset` takes them from the environment's reset ``info``
@@ -73,8 +74,14 @@ class MPCControl(Controller):
     def __init__(self, replan_s: float = 5.0, horizons_s=(5.0, 10.0, 20.0), max_rollouts: int = 40,
                  physics_dt: float = 0.25, actuation_cost_m: float = 2.0, decision_dt: float = 1.0,
                  wind_filter_s: float = 15.0, drive_margin: float = 1.0, wind_samples: int = 0,
-                 wind_measurement_std_mps: float = MEASUREMENT_STD_MPS, system: SystemParams | None = None) -> None:
+                 wind_measurement_std_mps: float = MEASUREMENT_STD_MPS, gust_state: bool = False,
+                 system: SystemParams | None = None) -> None:
+        if not isinstance(gust_state, bool):
+            raise ValueError(f"mpc: gust_state = {gust_state!r}: must be true or false")
+        if gust_state and not wind_samples:
+            raise ValueError("mpc: gust_state needs wind_samples >= 1 (it is a state of the wind estimator)")
         self.replan_s, self.physics_dt, self.actuation_cost_m = replan_s, physics_dt, actuation_cost_m
+        self.gust_state = bool(gust_state)
         self.samples, self.measurement_std = int(wind_samples), float(wind_measurement_std_mps)
         self.decision_dt = decision_dt
         self.alpha = min(1.0, decision_dt / wind_filter_s)
@@ -119,7 +126,14 @@ class MPCControl(Controller):
             if any(m is None for m in models) or any(m != models[0] for m in models[1:]):
                 raise ValueError("mpc: wind_samples needs the sonde's error model ('forecast_error') in every reset "
                                  "info, the same for the whole batch")
-            self._estimator = WindEstimator(**models[0], measurement_std_mps=self.measurement_std)
+            gust = {}
+            if self.gust_state:
+                tf = [info.get("turbulence_forecast") for info in self._infos]
+                if any(t is None for t in tf) or any(t != tf[0] for t in tf[1:]):
+                    raise ValueError("mpc: gust_state needs the turbulence forecast ('turbulence_forecast') in every "
+                                     "reset info, the same for the whole batch")
+                gust = {"gust_severity": tf[0]["severity"], "gust_intensity_scale": tf[0]["intensity_scale"]}
+            self._estimator = WindEstimator(**models[0], measurement_std_mps=self.measurement_std, **gust)
             self._estimator.reset(n)
 
     def _states_from_obs(self, o: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -167,33 +181,33 @@ class MPCControl(Controller):
         return np.argmin(cost, axis=1)
 
     def _error_profiles(self, h_agl: np.ndarray, nodes_agl: np.ndarray) -> np.ndarray:
-        """The forecast's error at the wind-table nodes (n, samples, nodes, 2) (m/s) drawn from the estimator's
-        posterior: per axis the bias b and the correlated error r at the present altitude h from their joint
-        Gaussian, then r continued down the nodes as the Gauss-Markov process it is drawn as
-        (r' = a r + sigma sqrt(1 - a^2) w, a = exp(-dh / L)); nodes above h hold the error at h."""
+        """The wind's error at the wind-table nodes (n, samples, nodes, 2) (m/s) drawn from the estimator's
+        posterior: per axis its states (the bias, the correlated error, with a gust state the gust) at the present
+        altitude h from their joint Gaussian, then each continued down the nodes as the Gauss-Markov process it is
+        (s' = a s + sigma sqrt(1 - a^2) w, a = exp(-dh / l)); nodes above h hold the error at h."""
         est, m = self._estimator, self.samples
         n, nodes = nodes_agl.shape
-        half = m // 2
-        chol = np.linalg.cholesky(est.p + 1e-12 * np.eye(2))  # (n, 2, 2), shared by the two axes
-        xi = self.rng.standard_normal((n, half, 2, 2))  # [drop, draw, (b, r), axis]
-        dev_now = np.einsum("nij,nkja->nkia", chol, xi)
-        steps = self.rng.standard_normal((n, half, nodes, 2))
-        b, r_mean, r_dev, h_prev = est.x[:, 0], est.x[:, 1].copy(), dev_now[:, :, 1].copy(), h_agl.copy()
-        mean = np.repeat((b + r_mean)[:, None], nodes, axis=1)
-        dev = np.repeat((dev_now[:, :, 0] + r_dev)[:, :, None], nodes, axis=2)
+        half, states = m // 2, est.states
+        chol = np.linalg.cholesky(est.p + 1e-12 * np.eye(states))  # (n, states, states), shared by the two axes
+        dev = np.einsum("nij,nkja->nkia", chol, self.rng.standard_normal((n, half, states, 2)))
+        steps = self.rng.standard_normal((n, half, nodes, states, 2))
+        x, h_prev = est.x.copy(), h_agl.copy()
+        mean = np.repeat(x.sum(axis=1)[:, None], nodes, axis=1)
+        devs = np.repeat(dev.sum(axis=2)[:, :, None], nodes, axis=2)
         below_h = nodes_agl < h_agl[:, None]
         top = int(np.flatnonzero(below_h.any(axis=0)).max(initial=-1))  # above every drop the walk changes nothing
-        for j in range(top, -1, -1):  # the nodes ascend: walk down from the highest below a drop, continuing r
+        for j in range(top, -1, -1):  # the nodes ascend: walk down from the highest below a drop
             below = below_h[:, j]
-            a = np.where(below, np.exp(-np.maximum(h_prev - nodes_agl[:, j], 0.0) / est.length), 1.0)
-            r_mean = a[:, None] * r_mean
-            r_dev = a[:, None, None] * r_dev + (est.sr * np.sqrt(1.0 - a * a))[:, None, None] * steps[:, :, j]
+            dh = np.where(below, np.maximum(h_prev - nodes_agl[:, j], 0.0), 0.0)
+            a = np.exp(-dh[:, None] / est.lengths)  # (n, states)
+            x *= a[:, :, None]
+            dev = a[:, None, :, None] * dev + (est.sigmas * np.sqrt(1.0 - a * a))[:, None, :, None] * steps[:, :, j]
             h_prev = np.where(below, nodes_agl[:, j], h_prev)
-            mean[below, j] = (b + r_mean)[below]
-            dev[below, :, j] = (dev_now[:, :, 0] + r_dev)[below]
+            mean[below, j] = x.sum(axis=1)[below]
+            devs[below, :, j] = dev.sum(axis=2)[below]
         draws = [mean[:, None]] if m % 2 else []
         if half:
-            draws += [mean[:, None] + dev, mean[:, None] - dev]
+            draws += [mean[:, None] + devs, mean[:, None] - devs]
         return np.concatenate(draws, axis=1)
 
     def act_batch(self, obs, active: np.ndarray | None = None, previous: np.ndarray | None = None):

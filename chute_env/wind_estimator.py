@@ -30,6 +30,7 @@ import numpy as np
 
 from chute_env.actuators import riser_directions_b
 from chute_env.observation import N_ESTIMATE, N_OBS, OBS_INDEX, observation_bounds
+from chute_env.turbulence import SEVERITY, dryden_scales
 
 MEASUREMENT_STD_MPS = 8.0  # sqrt R, chosen on development seeds (module docstring)
 _RISER_E = riser_directions_b(45.0)  # the risers' body directions, once: this runs at every decision
@@ -57,23 +58,49 @@ def integrated_gauss_markov_variance(sigma: float, length_m: float, h_m: np.ndar
 
 
 class WindEstimator:
-    """The forecast error of N drops at once (state: bias and altitude-correlated part per axis, shared covariance).
+    """The forecast error of N drops at once (state: bias and altitude-correlated part per axis, and with
+    ``gust_severity`` the gust; the axes share the gain and covariance).
+
+    Each state is a Gauss-Markov process in altitude with its own length: the bias an infinite one, the forecast's
+    correlated error ``correlation_m``, the gust l_g = V tau_g (below). Descending by dh, state s -> a_s s + w_s,
+    a_s = exp(-dh / l_s), Var w_s = sigma_s^2 (1 - a_s^2); below the present altitude it is predicted as
+    s exp(-(h - h') / l_s).
+
+    The gust state (optional, off by default: the v1 environments' observations are made without it) is what the
+    wind met holds beyond the forecast's error for the next seconds: the turbulence's horizontal component along
+    the canopy's nearly vertical air-relative path (:mod:`chute_env.turbulence`, ``path`` model), a transverse Dryden
+    form of scale L_u(h) crossed at (V + sigma_u) / L_u. It is carried as the first-order process with the same
+    integral time, tau_g = L_u / (2 (V + sigma_u)) (the transverse correlation exp(-x) (1 - x / 2) integrates to
+    1 / 2), sigma_u(h) and L_u(h) of the scenario's severity at the present altitude, V the measured descent rate.
+    That is 8-26 s at the moderate level between 30 and 1,500 m AGL; the gusts a drop meets in LandingGusty-v0
+    decorrelate over about 12-15 s (``python -m chute_env.eval.wind_measurement --level landing_gusty``).
 
     Args:
         bias_std_mps: std of the forecast's constant bias per axis (m/s), a scenario's ``forecast`` block.
         random_std_mps: std of its altitude-correlated error (m/s).
         correlation_m: that error's correlation length in altitude (m).
-        measurement_std_mps: the noise of one measurement of the wind met (gusts, the drive model), sqrt R.
+        measurement_std_mps: the noise of one measurement of the wind met, sqrt R: without a gust state the gusts
+            are part of it (the default, chosen for that), with one only the measurement's own error.
+        gust_severity: a ``TurbulenceConfig.severity`` ("light", "moderate", "severe") to carry the gust as a
+            state; None or "none": no gust state.
+        gust_intensity_scale: the factor on its MIL-spec sigmas (``TurbulenceConfig.intensity_scale``).
     """
 
     def __init__(self, *, bias_std_mps: float, random_std_mps: float, correlation_m: float,
-                 measurement_std_mps: float = MEASUREMENT_STD_MPS) -> None:
+                 measurement_std_mps: float = MEASUREMENT_STD_MPS, gust_severity: str | None = None,
+                 gust_intensity_scale: float = 1.0) -> None:
         for name, v, lo in (("bias_std_mps", bias_std_mps, 0.0), ("random_std_mps", random_std_mps, 0.0),
-                            ("correlation_m", correlation_m, 1e-6), ("measurement_std_mps", measurement_std_mps, 1e-6)):
+                            ("correlation_m", correlation_m, 1e-6), ("measurement_std_mps", measurement_std_mps, 1e-6),
+                            ("gust_intensity_scale", gust_intensity_scale, 0.0)):
             if not (math.isfinite(v) and v >= lo):
                 raise ValueError(f"WindEstimator {name} = {v!r}: must be finite and >= {lo:g}")
+        if gust_severity is not None and gust_severity not in SEVERITY:
+            raise ValueError(f"WindEstimator gust_severity = {gust_severity!r}: allowed {', '.join(SEVERITY)} or None")
         self.sb, self.sr = float(bias_std_mps), float(random_std_mps)
         self.length, self.r = float(correlation_m), float(measurement_std_mps)**2
+        self.severity = -1 if gust_severity is None else SEVERITY[gust_severity]
+        self.gust_scale = float(gust_intensity_scale)
+        self.states = 3 if self.severity >= 0 and self.gust_scale > 0.0 else 2
         self.n = 0
 
     @classmethod
@@ -82,17 +109,30 @@ class WindEstimator:
         return cls(bias_std_mps=forecast.bias_std_mps, random_std_mps=forecast.random_std_mps,
                    correlation_m=forecast.correlation_m, **kw)
 
+    def _gust_scales(self, h_agl: np.ndarray, descent_mps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The gust state's sigma (m/s) and altitude length l_g = V tau_g (m) at heights h_agl, descent rates V."""
+        scales = np.array([dryden_scales(max(float(h), 0.0), self.severity) for h in h_agl]).reshape(-1, 6)
+        sigma, l_u = self.gust_scale * scales[:, 0], scales[:, 3]
+        v = np.maximum(descent_mps, 1.0)
+        return sigma, v * l_u / (2.0 * (v + sigma))
+
+    def _prior(self) -> np.ndarray:
+        return np.array([self.sb**2, self.sr**2, 0.0][:self.states])
+
     def reset(self, n: int) -> None:
         """Start n drops with nothing measured: the forecast's own error statistics."""
         self.n = n
-        self.x = np.zeros((n, 2, 2))  # [drop, (b, r), axis]
-        self.p = np.tile(np.diag([self.sb**2, self.sr**2]), (n, 1, 1))
+        self.x = np.zeros((n, self.states, 2))  # [drop, (b, r[, g]), axis]
+        self.p = np.tile(np.diag(self._prior()), (n, 1, 1))
         self.h = np.full(n, np.nan)  # altitude of each drop's last update; NaN: none yet
+        # each state's length (m) and process sigma (m/s) at the drop's last update (the gust's change with height)
+        self.lengths = np.tile(np.array([np.inf, self.length, 1.0][:self.states]), (n, 1))
+        self.sigmas = np.tile(np.array([0.0, self.sr, 0.0][:self.states]), (n, 1))
 
     def restart(self, rows) -> None:
         """Start the drops ``rows`` afresh (new episodes in a batch whose other drops fly on)."""
         self.x[rows] = 0.0
-        self.p[rows] = np.diag([self.sb**2, self.sr**2])
+        self.p[rows] = np.diag(self._prior())
         self.h[rows] = np.nan
 
     def update(self, obs: np.ndarray, z: np.ndarray | None = None, rows=None) -> None:
@@ -105,15 +145,20 @@ class WindEstimator:
             raise ValueError(f"WindEstimator.update: {o.shape[0]} observations for {len(rows)} drops (reset(n) first)")
         x, p = self.x[rows], self.p[rows]
         h = o[:, OBS_INDEX["h_agl"]]
+        if self.states == 3:
+            sigma, length = self._gust_scales(h, -o[:, OBS_INDEX["vz"]])
+            first = np.isnan(self.h[rows])
+            p[first, 2, 2] = sigma[first] ** 2  # a drop's first gust prior: the turbulence where it starts
+            self.sigmas[rows, 2], self.lengths[rows, 2] = sigma, length
         prev = self.h[rows]
-        a = np.where(np.isnan(prev), 1.0, np.exp(-np.maximum(np.nan_to_num(prev) - h, 0.0) / self.length))
-        x[:, 1, :] *= a[:, None]
-        p[:, 0, 1] *= a
-        p[:, 1, 0] *= a
-        p[:, 1, 1] = a * a * p[:, 1, 1] + self.sr**2 * (1.0 - a * a)
+        dh = np.where(np.isnan(prev), 0.0, np.maximum(np.nan_to_num(prev) - h, 0.0))
+        a = np.exp(-dh[:, None] / self.lengths[rows])  # (N, states); the bias's length is infinite: a = 1
+        x *= a[:, :, None]
+        p *= a[:, :, None] * a[:, None, :]
+        p += np.einsum("ns,st->nst", self.sigmas[rows] ** 2 * (1.0 - a * a), np.eye(self.states))
         self.h[rows] = h
         z = measured_wind_error(o) if z is None else np.asarray(z, dtype=float)
-        hp = p.sum(axis=2)  # P H^T with H = [1, 1]: (N, 2)
+        hp = p.sum(axis=2)  # P H^T with H = [1, ..., 1]: (N, states)
         s = hp.sum(axis=1) + self.r
         k = hp / s[:, None]
         innov = z - x.sum(axis=1)
@@ -123,28 +168,37 @@ class WindEstimator:
 
     def error_now(self, rows=None) -> tuple[np.ndarray, np.ndarray]:
         """The forecast's estimated error at the present altitude (N, 2) (m/s) and its standard deviation (N,), of
-        every drop or of the drops ``rows``."""
+        every drop or of the drops ``rows``: the bias and the correlated part, not the gust (which is no error of
+        the forecast)."""
         x, p = (self.x, self.p) if rows is None else (self.x[rows], self.p[rows])
-        return x.sum(axis=1), np.sqrt(np.maximum(p.sum(axis=(1, 2)), 0.0))
+        return x[:, :2].sum(axis=1), np.sqrt(np.maximum(p[:, :2, :2].sum(axis=(1, 2)), 0.0))
 
     def error_below(self, h_agl: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The estimated error at heights h_agl (N, M) at or below each drop (N, M, 2) and its std (N, M)."""
-        a = np.exp(-np.maximum(self.h[:, None] - np.asarray(h_agl, dtype=float), 0.0) / self.length)
-        mean = self.x[:, None, 0, :] + a[..., None] * self.x[:, None, 1, :]
-        var = (self.p[:, None, 0, 0] + 2.0 * a * self.p[:, None, 0, 1] + a * a * self.p[:, None, 1, 1]
-               + self.sr**2 * (1.0 - a * a))
+        """The estimated wind error at heights h_agl (N, M) at or below each drop (N, M, 2) and its std (N, M): the
+        forecast's error and, with a gust state, the gust met now as it fades below (its length at the present
+        altitude)."""
+        w = np.exp(-np.maximum(self.h[:, None] - np.asarray(h_agl, dtype=float), 0.0)[..., None]
+                   / self.lengths[:, None, :])  # (N, M, states)
+        mean = np.einsum("nms,nsa->nma", w, self.x)
+        var = np.einsum("nms,nst,nmt->nm", w, self.p, w) + (self.sigmas[:, None, :] ** 2 * (1.0 - w * w)).sum(axis=2)
         return mean, np.sqrt(np.maximum(var, 0.0))
 
     def drift_correction(self, descent_rate_mps: np.ndarray, rows=None) -> tuple[np.ndarray, np.ndarray]:
-        """What the forecast error adds to the drift from here to the ground (N, 2) (m), at a constant descent rate
+        """What the wind error adds to the drift from here to the ground (N, 2) (m), at a constant descent rate
         (N,) (m/s), and its standard deviation per axis (N,) (m); of every drop or of the drops ``rows``."""
-        x, p, h = (self.x, self.p, self.h) if rows is None else (self.x[rows], self.p[rows], self.h[rows])
+        rows = np.arange(self.n) if rows is None else np.asarray(rows)
+        x, p, h = self.x[rows], self.p[rows], np.maximum(self.h[rows], 0.0)
+        lengths, sigmas = self.lengths[rows], self.sigmas[rows]
         v = np.maximum(np.asarray(descent_rate_mps, dtype=float), 0.1)
-        h = np.maximum(h, 0.0)
-        g = np.stack([h, self.length * (1.0 - np.exp(-h / self.length))], axis=1) / v[:, None]  # (N, 2)
+        finite = np.isfinite(lengths)
+        ell = np.where(finite, lengths, 1.0)
+        g = np.where(finite, ell * (1.0 - np.exp(-h[:, None] / ell)), h[:, None]) / v[:, None]  # (N, states)
         mean = np.einsum("ns,nsa->na", g, x)
-        var = np.einsum("ns,nst,nt->n", g, p, g) + integrated_gauss_markov_variance(self.sr, self.length, h) / v**2
+        unmet = sum(integrated_gauss_markov_variance(sigmas[:, s], ell[:, s], h) for s in range(self.states)
+                    if finite[:, s].all())
+        var = np.einsum("ns,nst,nt->n", g, p, g) + unmet / v**2
         return mean, np.sqrt(np.maximum(var, 0.0))
+
 
 class WindObservation:
     """The estimator's outputs appended to observation rows: :data:`chute_env.observation.ESTIMATE_FIELDS`.

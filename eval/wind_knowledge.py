@@ -1,5 +1,6 @@
 """How much of the MPC's miss is not knowing the wind (a study, not a test):
-``python -m chute_env.eval.wind_knowledge [--level landing] [--seeds 10000:10200] [--out FILE]``.
+``python -m chute_env.eval.wind_knowledge [--level landing] [--seeds 10000:10200] [--without turbulence|thermals]
+[--out FILE]``.
 
 The same drops (by default the standard suite's frozen ``Landing-v0`` set) flown by the MPC three ways:
 
@@ -11,7 +12,9 @@ The same drops (by default the standard suite's frozen ``Landing-v0`` set) flown
 
 Each arm's CEP50 / CEP90 with bootstrap 95 % intervals and a paired sign test against ``forecast`` on the same
 drops. The gap between ``forecast`` and ``true_mean`` is what a perfect wind estimate could gain the MPC; what is
-left in ``true_mean`` is the gusts and the canopy's limited drive.
+left in ``true_mean`` is the gusts and the canopy's limited drive. ``--without turbulence`` (or ``thermals``) flies
+the level with that part of its weather taken out, to split the rest between the gusts and the drive (the same
+seeds; the drops' other draws may differ once a part that consumes random numbers is gone).
 """
 
 from __future__ import annotations
@@ -63,13 +66,23 @@ def fly(level: str, seeds: list[int], arm: str, batch: int = 20, overrides: dict
     return np.asarray(misses)
 
 
-def run(level: str = "landing", seeds=range(10000, 10200)) -> dict:
+WITHOUT = {"turbulence": {"turbulence": {"severity": "none"}}, "thermals": {"thermals": {"count": [0, 0]}}}
+
+
+def run(level: str = "landing", seeds=range(10000, 10200), without=()) -> dict:
+    """Every arm on the same drops; ``without`` names parts of the weather taken out of the level (``WITHOUT``:
+    the turbulence, the thermals), to see what limits the oracle."""
     seeds = list(seeds)
-    out: dict = {"level": level, "seeds": [seeds[0], seeds[-1] + 1], "arms": {}}
+    overrides: dict = {}
+    for part in without:
+        if part not in WITHOUT:
+            raise ValueError(f"wind_knowledge: without {part!r}; allowed {', '.join(WITHOUT)}")
+        overrides |= WITHOUT[part]
+    out: dict = {"level": level, "seeds": [seeds[0], seeds[-1] + 1], "without": sorted(without), "arms": {}}
     misses = {}
     for arm in ARMS:
         t0 = time.perf_counter()
-        m = misses[arm] = fly(level, seeds, arm)
+        m = misses[arm] = fly(level, seeds, arm, overrides=overrides or None)
         row = {"cep50_m": float(np.quantile(m, 0.5)), "cep50_ci95_m": cep_interval(m, 0.5),
                "cep90_m": float(np.quantile(m, 0.9)), "cep90_ci95_m": cep_interval(m, 0.9),
                "within_50m": float((m < 50.0).mean()), "wall_s": round(time.perf_counter() - t0, 1)}
@@ -84,8 +97,10 @@ def main() -> None:
     ap.add_argument("--level", default="landing")
     ap.add_argument("--seeds", type=seed_range, default="10000:10200", help="FIRST:END (end excluded)")
     ap.add_argument("--out", type=Path, help="also write the JSON here")
+    ap.add_argument("--without", action="append", choices=sorted(WITHOUT), default=[],
+                    help="fly the level without this part of its weather (repeatable)")
     args = ap.parse_args()
-    res = run(args.level, args.seeds)
+    res = run(args.level, args.seeds, args.without)
     text = json.dumps(res, indent=2)
     print(text)
     if args.out:

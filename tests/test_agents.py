@@ -113,12 +113,14 @@ def test_handover_is_the_policy_above_and_the_mpc_below():
     assert not np.array_equal(shipped, policy) and not np.array_equal(shipped, mpc)
 
 
-def test_robust_mpc_draws_the_wind_errors_the_estimator_predicts():
+@pytest.mark.parametrize("gust", [None, "moderate"])
+def test_robust_mpc_draws_the_wind_errors_the_estimator_predicts(gust):
     """The sampled error profiles of the robust MPC (wind_samples) have, node by node, the mean and standard
     deviation of the wind estimator's own prediction below the present altitude (WindEstimator.error_below, in
     closed form), the antithetic draws average to the mean exactly, and their integral over the remaining descent
     (the drift they add) has the mean and spread of WindEstimator.drift_correction, which integrates the
-    Gauss-Markov model analytically: the draws are correlated in altitude as the forecast error is."""
+    Gauss-Markov model analytically: the draws are correlated in altitude as the forecast error is. So with the
+    gust as a state too (its own, shorter length)."""
     from scipy.integrate import trapezoid
 
     from chute_env.agents.mpc import MPCControl
@@ -129,7 +131,7 @@ def test_robust_mpc_draws_the_wind_errors_the_estimator_predicts():
     obs, info = env.reset(seed=1)
     ctrl = MPCControl(wind_samples=4000)  # far more draws than a flight uses (make_controller allows 64)
     ctrl.reset(seed=1, infos=[info])
-    est = ctrl._estimator = WindEstimator(**info["forecast_error"])
+    est = ctrl._estimator = WindEstimator(**info["forecast_error"], gust_severity=gust)
     est.reset(1)
     for _ in range(100):  # errors measured at one altitude: b + r known there, b and r apart not
         est.update(obs[None], z=np.array([[1.5, -0.5]]))
@@ -141,6 +143,11 @@ def test_robust_mpc_draws_the_wind_errors_the_estimator_predicts():
     np.testing.assert_allclose(prof[0].mean(axis=0), mean[0], atol=1e-9)  # antithetic: exact
     np.testing.assert_allclose(prof[0].std(axis=0), np.repeat(std[0][:, None], 2, axis=1), rtol=0.06)
     assert std[0, 0] > 1.5 * std[0, -1]  # the part not yet met grows with depth
+    np.testing.assert_allclose(mean[0, -1], est.x[0].sum(axis=0), atol=1e-9)  # here: every state as estimated
+    if gust:  # the gust met here is part of it and fades below over its own length
+        assert np.abs(est.x[0, 2]).max() > 0.1
+        np.testing.assert_allclose(mean[0, 0], est.x[0, 0] + est.x[0, 1] * np.exp(-h / est.length),
+                                   atol=1e-3 * np.abs(est.x[0]).max())
     drift = trapezoid(prof[0], nodes[0], axis=1)  # (draws, 2), m at a descent rate of 1 m/s
     d_mean, d_std = est.drift_correction(np.array([1.0]))
     np.testing.assert_allclose(drift.mean(axis=0), d_mean[0], rtol=1e-3, atol=1e-6)
@@ -149,6 +156,12 @@ def test_robust_mpc_draws_the_wind_errors_the_estimator_predicts():
         bare = make_controller("mpc", wind_samples=2)
         bare.reset(seed=0, infos=[{k: v for k, v in info.items() if k != "forecast_error"}])
         bare.act_batch(obs[None])
+    with pytest.raises(ValueError, match="turbulence_forecast"):
+        bare = make_controller("mpc", wind_samples=1, gust_state=True)
+        bare.reset(seed=0, infos=[{k: v for k, v in info.items() if k != "turbulence_forecast"}])
+        bare.act_batch(obs[None])
+    with pytest.raises(ValueError, match="gust_state needs wind_samples"):
+        make_controller("mpc", gust_state=True)
 
 
 def test_sb3_loader_refuses_untrusted_files(tmp_path):

@@ -62,6 +62,48 @@ def test_estimates_are_unbiased_and_their_uncertainty_is_right():
             assert abs(zd.mean()) < 0.06 and zd.var() == pytest.approx(1.0, rel=0.1)
 
 
+def test_the_gust_state_is_estimated_apart_from_the_forecast_error():
+    """With a gust state, on 2,000 synthetic drops that meet b + r(h) + g(h), the gust drawn as the estimator
+    carries it (its sigma and length from the Dryden scales at each height and the descent rate), the estimated
+    gust and forecast error each have standardized errors of mean ~0 and variance ~1, the gust is known better
+    than its prior, and the forecast error's estimate is not the gust's: without the state (the gust then part of
+    the measurement noise, sqrt R = 8 m/s) the forecast error is estimated worse."""
+    rng = np.random.default_rng(11)
+    m, v, sv = 2000, 7.0, 1.0
+    h, e = _synthetic(rng, m, v=v)
+    kw = dict(bias_std_mps=SB, random_std_mps=SR, correlation_m=L)
+    est = WindEstimator(**kw, measurement_std_mps=sv, gust_severity="moderate")
+    plain = WindEstimator(**kw)
+    est.reset(m)
+    plain.reset(m)
+    obs = np.zeros((m, N_OBS))
+    obs[:, OBS_INDEX["vz"]] = -v
+    g = None
+    for k, hk in enumerate(h):
+        sigma, length = est._gust_scales(np.array([hk]), np.array([v]))
+        if g is None:
+            g = sigma[0] * rng.standard_normal((m, 2))
+        else:
+            a = np.exp(-(h[k - 1] - hk) / length[0])
+            g = a * g + sigma[0] * np.sqrt(1 - a * a) * rng.standard_normal((m, 2))
+        obs[:, OBS_INDEX["h_agl"]] = hk
+        z = e[:, k] + g + sv * rng.standard_normal((m, 2))
+        est.update(obs, z=z)
+        plain.update(obs, z=z)
+        if k in (30, 120):
+            mean, std = est.error_now()
+            zs = (mean - e[:, k]) / std[:, None]
+            assert abs(zs.mean()) < 0.05 and zs.var() == pytest.approx(1.0, rel=0.08)
+            zg = (est.x[:, 2] - g) / np.sqrt(est.p[:, 2, 2])[:, None]
+            assert abs(zg.mean()) < 0.05 and zg.var() == pytest.approx(1.0, rel=0.08)
+            assert np.sqrt(((est.x[:, 2] - g) ** 2).mean()) < 0.6 * sigma[0]
+            rms = np.sqrt(((mean - e[:, k]) ** 2).mean())
+            assert rms < np.sqrt(((plain.error_now()[0] - e[:, k]) ** 2).mean())
+    with pytest.raises(ValueError, match="gust_severity = 'stormy'"):
+        WindEstimator(**kw, gust_severity="stormy")
+    assert WindEstimator(**kw, gust_severity="none").states == 2
+
+
 def test_bad_settings_and_shapes_are_named():
     with pytest.raises(ValueError, match="correlation_m = 0"):
         WindEstimator(bias_std_mps=1.0, random_std_mps=1.0, correlation_m=0.0)
@@ -282,6 +324,18 @@ def test_the_wind_knowledge_oracle_flies_the_true_mean_wind():
     assert np.isfinite(c).all() and not np.array_equal(c, d)
     with pytest.raises(ValueError, match="arm 'truth'; allowed forecast, true_mean"):
         fly("landing", [10000], "truth")
+
+
+def test_the_wind_knowledge_study_takes_out_only_the_named_weather():
+    """eval.wind_knowledge --without: the turbulence and the thermals can be taken out of a level (the scenario
+    then has none), anything else is refused by name before a drop flies."""
+    from chute_env.eval.wind_knowledge import WITHOUT, run
+    from chute_env.scenario import load_scenario
+
+    calm = load_scenario("landing_gusty", WITHOUT["turbulence"] | WITHOUT["thermals"])
+    assert calm.turbulence.severity == "none" and list(calm.thermals.count) == [0, 0]
+    with pytest.raises(ValueError, match="without 'gusts'; allowed turbulence, thermals"):
+        run("landing_gusty", range(2), ["gusts"])
 
 
 def test_the_wind_measurement_study_splits_what_a_drop_measures():

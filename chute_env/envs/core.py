@@ -96,8 +96,9 @@ class LandingCore:
     def episode_info(self, i: int) -> dict:
         """What the system knows before release (reset info): the dropsonde forecast (wind profile and the
         temperature offset) and its error model (``forecast_error``: the sonde's bias and altitude-correlated error,
-        for :class:`chute_env.wind_estimator.WindEstimator`), the drop-zone elevation, the target and the rigged
-        payload mass.
+        for :class:`chute_env.wind_estimator.WindEstimator`), the turbulence forecast (``turbulence_forecast``: the
+        scenario's severity and intensity scale, for the estimator's gust state), the drop-zone elevation, the
+        target and the rigged payload mass.
 
         Every value has a shape fixed by the scenario, so infos stack across environments (Gymnasium's vector
         envs): the forecast table is continued on its own altitude grid up to :data:`FORECAST_TOP_AGL_M` with its
@@ -113,7 +114,9 @@ class LandingCore:
                 "temperature_offset_k": ep.setup.temperature_offset_k, "z_ground_msl": ep.setup.z_ground_msl,
                 "target_m": ep.target_xy.copy(), "payload_mass_kg": ep.setup.system.masses.payload_kg,
                 "forecast_error": {"bias_std_mps": fe.bias_std_mps, "random_std_mps": fe.random_std_mps,
-                                   "correlation_m": fe.correlation_m}}
+                                   "correlation_m": fe.correlation_m},
+                "turbulence_forecast": {"severity": self.scenario.turbulence.severity,
+                                        "intensity_scale": self.scenario.turbulence.intensity_scale}}
         if ep.airdrop is not None:  # a release from the aircraft: the episode begins at full open
             a = ep.airdrop
             info["airdrop"] = {"release_point_m": np.asarray(a["release_point_m"]),
