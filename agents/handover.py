@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from chute_env.agents.base import Controller, register
+from chute_env.agents.base import Controller, check_controller_kwargs, register
 from chute_env.agents.mpc import MPCControl
 from chute_env.agents.sb3_policy import SB3Policy
 from chute_env.observation import OBS_INDEX
@@ -25,16 +25,19 @@ from chute_env.observation import OBS_INDEX
 @register
 class HandoverControl(Controller):
     """``policy`` (a shipped SB3 policy; or ``path``, a policy of one's own) above ``handover_agl_m`` metres
-    above the ground, the MPC below it."""
+    above the ground, the MPC below it (``mpc``: its arguments, default as shipped)."""
 
     name = "handover"
     arg_ranges = {"handover_agl_m": (0.0, 15000.0)}
 
     def __init__(self, policy: str | None = "landing_wind", handover_agl_m: float = 150.0, *,
-                 path: str | Path | None = None, trust: bool = False, pinned_sha256: Iterable[str] = ()) -> None:
+                 path: str | Path | None = None, trust: bool = False, pinned_sha256: Iterable[str] = (),
+                 mpc: dict | None = None) -> None:
+        if mpc is not None:
+            check_controller_kwargs("mpc", mpc, source="handover: mpc")
         self.policy = SB3Policy(path, policy=None if path is not None else policy, trust=trust,
                                 pinned_sha256=pinned_sha256)
-        self.mpc = MPCControl()
+        self.mpc = MPCControl(**(mpc or {}))
         self.handover_agl_m = float(handover_agl_m)
 
     def reset(self, seed=None, infos=None):

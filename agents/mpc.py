@@ -240,3 +240,19 @@ class MPCControl(Controller):
         self._since = self._since + self.decision_dt
         self._prev_action = out
         return out
+
+
+@register
+class GustMPCControl(MPCControl):
+    """The MPC planning with the wind estimator's mean profile and its gust state (``wind_samples=1,
+    gust_state=True``), sqrt R = 3 m/s: the GPS-minus-drive measurement's own error (1.3 m/s RMS per sample in
+    LandingGusty-v0, correlated 0.6-0.7 from one decision to the next, so worth a white noise of about 5 times its
+    variance: (1 + rho) / (1 - rho)), since the gust is a state now and no longer part of the noise. Chosen on
+    development seeds 50000-50119 (docs/guidance.md); any other MPC argument may be given."""
+
+    name = "mpc_gust"
+
+    def __init__(self, wind_samples: int = 1, gust_state: bool = True, wind_measurement_std_mps: float = 3.0,
+                 **kwargs) -> None:
+        super().__init__(wind_samples=wind_samples, gust_state=gust_state,
+                         wind_measurement_std_mps=wind_measurement_std_mps, **kwargs)

@@ -67,7 +67,7 @@ def trust_options(sub: argparse.ArgumentParser, what: str) -> None:
 
 # The built-in controllers (chute_env.agents registers them; a test keeps this list equal to the registry, which
 # is not imported here so that `chute --help` stays fast).
-CONTROLLER_NAMES = ("excite", "handover", "heuristic", "mpc", "none", "pointing", "random", "rllib", "sb3")
+CONTROLLER_NAMES = ("excite", "handover", "heuristic", "mpc", "mpc_gust", "none", "pointing", "random", "rllib", "sb3")
 
 
 def controller_options(sub: argparse.ArgumentParser, default: str) -> None:

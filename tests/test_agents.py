@@ -111,6 +111,11 @@ def test_handover_is_the_policy_above_and_the_mpc_below():
     assert np.array_equal(miss("handover", handover_agl_m=15000.0), mpc)
     shipped = miss("handover")
     assert not np.array_equal(shipped, policy) and not np.array_equal(shipped, mpc)
+    gusty = {"wind_samples": 1, "gust_state": True, "wind_measurement_std_mps": 3.0}
+    assert np.array_equal(miss("handover", handover_agl_m=15000.0, mpc=gusty), miss("mpc", **gusty))
+    for bad, says in (({"nope": 1}, "takes no argument 'nope'"), ({"replan_s": -1.0}, "replan_s = -1.0")):
+        with pytest.raises(ValueError, match=f"handover: mpc: .*{says}"):
+            make_controller("handover", mpc=bad)
 
 
 @pytest.mark.parametrize("gust", [None, "moderate"])
