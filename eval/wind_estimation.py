@@ -1,5 +1,6 @@
 """How well the in-flight wind estimator knows the wind (a study, not a test):
-``python -m chute_env.eval.wind_estimation [--level landing] [--seeds 60000:60100] [--controller heuristic]``.
+``python -m chute_env.eval.wind_estimation [--level landing] [--seeds 60000:60100] [--controller heuristic]
+[--measurement-std 8] [--gust-state]``.
 
 Flies the drops with a controller; at every decision feeds the observations to
 :class:`chute_env.wind_estimator.WindEstimator` (matched to the level's forecast error model) and compares, per
@@ -12,7 +13,9 @@ altitude band above the ground:
   the true forecast error over the rest of the descent, at the present descent rate), RMS per axis, and how often
   the truth falls within the stated 2 sigma.
 
-Gusts are not the forecast's error: the true wind here is the mean profile of each drop.
+Gusts are not the forecast's error: the true wind here is the mean profile of each drop. ``--gust-state`` gives
+the estimator its gust state (the level's turbulence, sqrt R as given): the wind error is then its estimate of the
+forecast's error apart from the gust, while its drift also carries the gust met now, which the truth here does not.
 """
 
 from __future__ import annotations
@@ -43,7 +46,7 @@ def _true_drift_error(episode, forecast, h_agl: float, z_ground: float, v: float
 
 
 def run(level: str = "landing", seeds=range(60000, 60100), controller: str = "heuristic", batch: int = 50,
-        measurement_std_mps: float = MEASUREMENT_STD_MPS) -> dict:
+        measurement_std_mps: float = MEASUREMENT_STD_MPS, gust_state: bool = False) -> dict:
     """The study over ``seeds`` (see the module docstring); returns its table as a dict."""
     scenario = load_scenario(level)
     seeds = list(seeds)
@@ -55,7 +58,9 @@ def run(level: str = "landing", seeds=range(60000, 60100), controller: str = "he
         obs = core.reset_drops(range(n), [seeding.np_random(s)[0] for s in chunk])
         ctrl = make_controller(controller)
         ctrl.reset(seed=chunk[0], infos=[core.episode_info(i) for i in range(n)])
-        est = WindEstimator.for_forecast(scenario.forecast, measurement_std_mps=measurement_std_mps)
+        gust = ({"gust_severity": scenario.turbulence.severity,
+                 "gust_intensity_scale": scenario.turbulence.intensity_scale} if gust_state else {})
+        est = WindEstimator.for_forecast(scenario.forecast, measurement_std_mps=measurement_std_mps, **gust)
         est.reset(n)
         flying = np.ones(n, dtype=bool)
         while flying.any():
@@ -75,7 +80,7 @@ def run(level: str = "landing", seeds=range(60000, 60100), controller: str = "he
             flying &= ~(term | trunc)
     a = np.array(rows)
     out = {"level": level, "seeds": [seeds[0], seeds[-1]], "drops": len(seeds), "controller": controller,
-           "measurement_std_mps": measurement_std_mps, "bands": []}
+           "measurement_std_mps": measurement_std_mps, "gust_state": gust_state, "bands": []}
     for lo, hi in zip(BANDS_M[:-1], BANDS_M[1:], strict=True):
         m = (a[:, 0] >= lo) & (a[:, 0] < hi)
         if not m.any():
@@ -99,9 +104,10 @@ def main() -> None:
     ap.add_argument("--seeds", type=seed_range, default="60000:60100", help="FIRST:END (end excluded)")
     ap.add_argument("--controller", default="heuristic")
     ap.add_argument("--measurement-std", type=float, default=MEASUREMENT_STD_MPS)
+    ap.add_argument("--gust-state", action="store_true", help="the estimator carries the gust as a state")
     args = ap.parse_args()
-    print(json.dumps(run(args.level, args.seeds, args.controller, measurement_std_mps=args.measurement_std),
-                     indent=2))
+    print(json.dumps(run(args.level, args.seeds, args.controller, measurement_std_mps=args.measurement_std,
+                         gust_state=args.gust_state), indent=2))
 
 
 if __name__ == "__main__":
