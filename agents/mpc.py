@@ -62,6 +62,15 @@ def rollout_step(decision_dt: float, holds) -> float:
     return decision_dt * math.gcd(*(int(round(c)) for c in counts))
 
 
+def _shared_info(infos: list[dict], key: str, needs: str, what: str):
+    """The reset infos' ``key`` (``what``, which the argument ``needs`` asks for): every drop of the batch must carry
+    it, the same."""
+    values = [info.get(key) for info in infos]
+    if any(v is None for v in values) or any(v != values[0] for v in values[1:]):
+        raise ValueError(f"mpc: {needs} needs {what} ('{key}') in every reset info, the same for the whole batch")
+    return values[0]
+
+
 @register
 class MPCControl(Controller):
     name = "mpc"
@@ -81,7 +90,7 @@ class MPCControl(Controller):
         if gust_state and not wind_samples:
             raise ValueError("mpc: gust_state needs wind_samples >= 1 (it is a state of the wind estimator)")
         self.replan_s, self.physics_dt, self.actuation_cost_m = replan_s, physics_dt, actuation_cost_m
-        self.gust_state = bool(gust_state)
+        self.gust_state = gust_state
         self.samples, self.measurement_std = int(wind_samples), float(wind_measurement_std_mps)
         self.decision_dt = decision_dt
         self.alpha = min(1.0, decision_dt / wind_filter_s)
@@ -122,18 +131,12 @@ class MPCControl(Controller):
         self._z_ground = np.array([float(i["z_ground_msl"]) for i in self._infos])
         self._estimator = None
         if self.samples:
-            models = [info.get("forecast_error") for info in self._infos]
-            if any(m is None for m in models) or any(m != models[0] for m in models[1:]):
-                raise ValueError("mpc: wind_samples needs the sonde's error model ('forecast_error') in every reset "
-                                 "info, the same for the whole batch")
+            model = _shared_info(self._infos, "forecast_error", "wind_samples", "the sonde's error model")
             gust = {}
             if self.gust_state:
-                tf = [info.get("turbulence_forecast") for info in self._infos]
-                if any(t is None for t in tf) or any(t != tf[0] for t in tf[1:]):
-                    raise ValueError("mpc: gust_state needs the turbulence forecast ('turbulence_forecast') in every "
-                                     "reset info, the same for the whole batch")
-                gust = {"gust_severity": tf[0]["severity"], "gust_intensity_scale": tf[0]["intensity_scale"]}
-            self._estimator = WindEstimator(**models[0], measurement_std_mps=self.measurement_std, **gust)
+                tf = _shared_info(self._infos, "turbulence_forecast", "gust_state", "the turbulence forecast")
+                gust = {"gust_severity": tf["severity"], "gust_intensity_scale": tf["intensity_scale"]}
+            self._estimator = WindEstimator(**model, measurement_std_mps=self.measurement_std, **gust)
             self._estimator.reset(n)
 
     def _states_from_obs(self, o: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
