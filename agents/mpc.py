@@ -49,7 +49,7 @@ from chute_env.observation import OBS_INDEX
 from chute_env.params import SystemParams
 from chute_env.simulator import DropSetup, Simulator, payload_state_u
 from chute_env.wind import WindProfile
-from chute_env.wind_estimator import MEASUREMENT_STD_MPS, WindEstimator, measured_wind_error
+from chute_env.wind_estimator import MEASUREMENT_STD_MPS, WindEstimator, gust_arguments, measured_wind_error
 
 
 def rollout_step(decision_dt: float, holds) -> float:
@@ -134,8 +134,8 @@ class MPCControl(Controller):
             model = _shared_info(self._infos, "forecast_error", "wind_samples", "the sonde's error model")
             gust = {}
             if self.gust_state:
-                tf = _shared_info(self._infos, "turbulence_forecast", "gust_state", "the turbulence forecast")
-                gust = {"gust_severity": tf["severity"], "gust_intensity_scale": tf["intensity_scale"]}
+                gust = gust_arguments(_shared_info(self._infos, "turbulence_forecast", "gust_state",
+                                                   "the turbulence forecast"))
             self._estimator = WindEstimator(**model, measurement_std_mps=self.measurement_std, **gust)
             self._estimator.reset(n)
 

@@ -57,6 +57,13 @@ def integrated_gauss_markov_variance(sigma: float, length_m: float, h_m: np.ndar
     return sigma**2 * length_m**2 * (2.0 * t - 3.0 + 4.0 * np.exp(-t) - np.exp(-2.0 * t))
 
 
+def gust_arguments(turbulence_forecast: dict) -> dict:
+    """:class:`WindEstimator`'s gust arguments from a reset info's ``turbulence_forecast`` (``severity``,
+    ``intensity_scale``: the scenario's turbulence block, ``chute_env.envs.core``)."""
+    return {"gust_severity": turbulence_forecast["severity"],
+            "gust_intensity_scale": turbulence_forecast["intensity_scale"]}
+
+
 class WindEstimator:
     """The forecast error of N drops at once (state: bias and altitude-correlated part per axis, and with
     ``gust_severity`` the gust; the axes share the gain and covariance).

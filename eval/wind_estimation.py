@@ -31,7 +31,7 @@ from chute_env.cli_options import seed_range
 from chute_env.envs.core import LandingCore
 from chute_env.observation import OBS_INDEX
 from chute_env.scenario import load_scenario
-from chute_env.wind_estimator import MEASUREMENT_STD_MPS, WindEstimator
+from chute_env.wind_estimator import MEASUREMENT_STD_MPS, WindEstimator, gust_arguments
 
 BANDS_M = (0.0, 250.0, 500.0, 1000.0, 1500.0, 2500.0)
 
@@ -57,9 +57,9 @@ def run(level: str = "landing", seeds=range(60000, 60100), controller: str = "he
         core = LandingCore(scenario, n)
         obs = core.reset_drops(range(n), [seeding.np_random(s)[0] for s in chunk])
         ctrl = make_controller(controller)
-        ctrl.reset(seed=chunk[0], infos=[core.episode_info(i) for i in range(n)])
-        gust = ({"gust_severity": scenario.turbulence.severity,
-                 "gust_intensity_scale": scenario.turbulence.intensity_scale} if gust_state else {})
+        infos = [core.episode_info(i) for i in range(n)]
+        ctrl.reset(seed=chunk[0], infos=infos)
+        gust = gust_arguments(infos[0]["turbulence_forecast"]) if gust_state else {}
         est = WindEstimator.for_forecast(scenario.forecast, measurement_std_mps=measurement_std_mps, **gust)
         est.reset(n)
         flying = np.ones(n, dtype=bool)
