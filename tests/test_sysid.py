@@ -549,27 +549,3 @@ def test_study_counts_a_campaign_the_loader_refused_as_a_run_that_named_nothing(
     row = summarize([done, refused]).splitlines()[2].split("|")
     assert [c.strip() for c in row[1:4]] == ["vertical_air", "2", "1"] and row[-2].strip() == "1"
     assert summarize([refused]).splitlines()[2].split("|")[-2].strip() == "1"
-
-
-def test_a_candidates_second_stage_frees_all_three_factors_and_is_kept_only_where_it_fits_better(monkeypatch):
-    """The second stage starts at the k_CD0-only minimum with k_CDalpha and k_Cm freed beside k_CD0, the
-    candidate's own free parameters kept and a kept effect's still fixed; it replaces the first stage only at a
-    lower cost."""
-    from chute_env.sysid import fit as fitmod
-    from chute_env.sysid import pipeline
-    from chute_env.sysid.fit import FitResult, Structure, Term
-
-    kept, cand = EFFECTS["rigging_yaw_bias"], EFFECTS["breathing"]
-    first = Structure.base(free=("k_cd0",)).with_term(Term(kept, kept.values({}))).with_term(
-        Term(cand, cand.values({}), ("amplitude", "frequency_hz")))
-    seen, second_cost = [], 0.5
-
-    def fake_fit(data, structure, **kw):
-        seen.append([t.free for t in structure.terms])
-        return FitResult(structure, second_cost, np.zeros(0), 1.0)
-
-    monkeypatch.setattr(fitmod, "fit", fake_fit)
-    better = pipeline._all_factors_after(None, FitResult(first, 1.0, np.zeros(0), 1.0))
-    assert seen == [[("k_cd0", "k_cda", "k_cm"), (), ("amplitude", "frequency_hz")]] and better.cost == second_cost
-    already_lower = FitResult(first, 0.4, np.zeros(0), 1.0)
-    assert pipeline._all_factors_after(None, already_lower) is already_lower

@@ -228,24 +228,10 @@ def _k_cd0_starts(current: Structure, k_cd0_prior: float) -> list[Structure]:
     return out
 
 
-def _all_factors_after(data: Dataset, first: fitmod.FitResult) -> fitmod.FitResult:
-    """The second stage of a candidate's (and its reference's) fit: from the k_CD0-only minimum ``first``, k_CDalpha
-    and k_Cm freed too (the effects' free parameters kept), kept where its cost is lower. The baseline's moment
-    and lift factors take up part of a missing control effect (a vented riser's drag), so holding them while the
-    effect is added counts it twice; freeing all three from the start instead let the pendulum instability's fit
-    find another minimum (docs/sysid.md, section 4)."""
-    structure = first.structure.freeze()
-    structure.terms[0].free = ("k_cd0", "k_cda", "k_cm")
-    for t, t_first in zip(structure.terms[1:], first.structure.terms[1:], strict=True):
-        t.free = t_first.free
-    second = fitmod.fit(data, structure)
-    return second if second.cost < first.cost else first
-
-
 def null_reference(sp: Split, current: Structure, k_cd0_prior: float) -> tuple[float, dict]:
     """Fit and held-out channel costs of ``current`` refitted with the freedom every candidate gets (k_CD0 from
-    both starts, then all three factors) but no new effect: what a candidate must beat."""
-    res = _all_factors_after(sp.fit, fitmod.fit(sp.fit, fitmod.best_start(sp.fit, _k_cd0_starts(current, k_cd0_prior))))
+    both starts) but no new effect: what a candidate must beat."""
+    res = fitmod.fit(sp.fit, fitmod.best_start(sp.fit, _k_cd0_starts(current, k_cd0_prior)))
     return res.cost, _heldout_costs(sp, res.structure)
 
 
@@ -312,11 +298,11 @@ def worse_p(ho: dict, ho0: dict) -> tuple[float, str | None]:
 
 
 def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: dict, k_cd0_prior: float) -> dict:
-    """Fit one candidate on top of ``current`` (effect parameters and k_CD0 free, then all three factors) and score
-    it on the held-out drops against :func:`null_reference`: overall, per channel and per drop."""
+    """Fit one candidate on top of ``current`` (effect parameters and k_CD0 free) and score it on the held-out
+    drops against :func:`null_reference`: overall, per channel and per drop."""
     starts = [b.with_term(Term(cand.effect, dict(v), cand.free))
               for b in _k_cd0_starts(current, k_cd0_prior) for v in cand.starts]
-    res = _all_factors_after(sp.fit, fitmod.fit(sp.fit, fitmod.best_start(sp.fit, starts)))
+    res = fitmod.fit(sp.fit, fitmod.best_start(sp.fit, starts))
     # Every comparison below is on the samples of the structure compared against (on_reference_samples).
     ho_own = _heldout_costs(sp, res.structure)
     ho = on_reference_samples(ho_own, ho0)
