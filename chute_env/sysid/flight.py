@@ -77,6 +77,9 @@ class Flight:
     temperature_source: str = "declared"  # "sonde": measured along the flight's altitudes (wind.csv temperature_k)
     temperature_offset_se_k: float | None = None  # its standard error (sonde only)
     temperature_levels: int | None = None  # the sonde levels it was measured on (sonde only)
+    # (h AGL m, RMS tilt envelope rad): what turbulence alone swings the declared system by, the floor of the tilt
+    # channel (chute_env.sysid.gust_swing); None until the pipeline has estimated the campaign's turbulence
+    tilt_floor: tuple[np.ndarray, np.ndarray] | None = None
 
     def segment(self, i0: int, i1: int, name: str) -> Flight:
         """The grid samples i0..i1-1 as a flight of their own (a replay of it starts at t[i0], on the log clock)."""

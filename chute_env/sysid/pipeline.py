@@ -1,5 +1,8 @@
 """``chute sysid``: baseline identification, residual analysis, attribution, refit, and the report's content.
 
+0. The day's turbulence: the filter's noise fit on the prior's residuals gives its intensity, and with it the gust
+   swing of the declared system (:mod:`chute_env.sysid.gust_swing`) floors the tilt channel of the uncontrolled
+   drops, so no effect is credited with what the gusts swing.
 1. Baseline (the paper's two-step identification, Eqs. 25-27): k_CD0 and k_CDalpha on the uncontrolled drops
    (k_Cm held: the angle of attack stays near zero), then all three factors on all fitting drops from there. The
    cost is Eq. 27's position error in the least-squares sense, extended with the other measured channels
@@ -40,6 +43,7 @@ from chute_env.sysid.candidates import NOT_FITTED, library_candidates
 from chute_env.sysid.compatibility import estimate_gps_latency, estimate_imu_offset
 from chute_env.sysid.fit import Dataset, Structure, Term
 from chute_env.sysid.flight import Flight, FlightDataError, load_flight
+from chute_env.sysid.gust_swing import gust_swing
 from chute_env.sysid.replay import AERO, replay
 from chute_env.sysid.residuals import (
     SIGMA,
@@ -506,13 +510,35 @@ class SysidResult:
 METHODS = ("output-error", "filter-error")
 
 
-def _estimate_noise(sp: Split, structure: Structure, start=None):
-    """The filter's noise of maximum innovation likelihood on the fitting drops' residuals of ``structure``, set
-    on both halves of the split (one campaign, one day's air)."""
+def _fit_noise(sp: Split, structure: Structure, start=None) -> fe.NoiseModel:
+    """The filter's noise of maximum innovation likelihood on the fitting drops' residuals of ``structure``."""
     rows = sp.fit.residual_sets([structure], errors=True)[0]
-    tau = fe.response_times(sp.fit.flights[0], structure.effects())
-    sp.fit.noise = sp.heldout.noise = fe.fit_noise(rows, tau, start)
+    return fe.fit_noise(rows, fe.response_times(sp.fit.flights[0], structure.effects()), start)
+
+
+def _estimate_noise(sp: Split, structure: Structure, start=None) -> fe.NoiseModel:
+    """:func:`_fit_noise`, set on both halves of the split (one campaign, one day's air)."""
+    sp.fit.noise = sp.heldout.noise = _fit_noise(sp, structure, start)
     return sp.fit.noise
+
+
+def set_tilt_floor(sp: Split, intensity: float) -> dict:
+    """Give every uncontrolled drop of the split the gust swing of the declared system at the campaign's turbulence
+    ``intensity`` (:mod:`chute_env.sysid.gust_swing`) as its tilt channel's floor; the report's account of it.
+    Not the excited drops: there the replay's own swing under the riser pulls is the signal k_Cm is identified
+    from, and a floor uncertain by tens of per cent from drop to drop would bias it (with the floor on every drop
+    of the effect-free campaign of seed 7413 at the full MIL-spec level, the baseline's k_Cm went from 1.03 to
+    0.04, the truth 0.6, its excited replays swinging less to leave room for a floor 25 % above its uncontrolled
+    drops' measured envelope)."""
+    per = {}
+    for f in sp.fit.flights + sp.heldout.flights:
+        if f.controlled:
+            continue
+        f.tilt_floor = gust_swing(f, intensity)
+        floor = np.interp(f.pos_u[:, 2] - f.z_ground_msl, *f.tilt_floor)
+        per[f.name] = float(np.degrees(np.sqrt(np.mean(floor**2))))
+    return {"intensity": float(intensity), "source": "the filter's noise fit, vertical axis, on the prior's "
+            "residuals of the fitting drops", "tilt_floor_rms_deg": per}
 
 
 def _smoothed_winds(sp: Split, structure: Structure) -> dict:
@@ -576,9 +602,15 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     say(f"{len(flights)} drops: fitting on {sp.fit_names}, held out {sp.heldout_names}"
         + (" (held-out time)" if sp.by_time else ""))
     prior = {k: getattr(flights[0].system.aero, k) for k in ("k_cd0", "k_cda", "k_cm")}
+    # The day's turbulence from the prior's residuals: the filter-error method's noise, and for both methods the
+    # gust swing the tilt channel must not credit to an effect.
+    noise = _fit_noise(sp, Structure.base(prior))
     if method == "filter-error":
-        noise = _estimate_noise(sp, Structure.base(prior))
+        sp.fit.noise = sp.heldout.noise = noise
         say(f"filter noise on the prior's residuals {noise.to_json()}")
+    swing = set_tilt_floor(sp, noise.vertical.intensity)
+    say(f"gust swing at {swing['intensity']:.2f} of the MIL-spec light turbulence: tilt "
+        f"{min(swing['tilt_floor_rms_deg'].values()):.2f}-{max(swing['tilt_floor_rms_deg'].values()):.2f} deg RMS")
     baseline, steps, scales = two_step_baseline(sp.fit, prior)
     sp.heldout.scales = scales
     say(f"baseline {baseline.terms[0].values}")
@@ -622,6 +654,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "gps_latency_s": {f.name: f.gps_latency_s for f in flights},
         "time_shifts": {name: {k: v.to_json() for k, v in c.items()} for name, c in clocks.items()},
         "temperature": _temperature_report(flights),
+        "gust_swing": swing,
         "baseline": {"steps": steps, "factors": baseline.terms[0].values},
         "factors": base_ci,
         "effects": effects,

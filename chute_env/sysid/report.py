@@ -12,7 +12,9 @@
   ``attribution`` (every round's candidates and their scores), ``baseline`` (the two steps), ``drops``,
   ``loader_notes``, ``imu_time_offset_s``, ``gps_latency_s``, ``time_shifts`` (every clock estimate with its
   standard error, correlation and whether it was applied), ``temperature`` (``identifiable``, ``note`` and per drop
-  the offset used, its ``source``, sonde or declared, and standard error), ``channel_scales``, ``thresholds``,
+  the offset used, its ``source``, sonde or declared, and standard error), ``gust_swing`` (the campaign's
+  turbulence ``intensity`` with its ``source``, and ``tilt_floor_rms_deg`` per uncontrolled drop: the gust swing
+  under its tilt channel, :mod:`chute_env.sysid.gust_swing`), ``channel_scales``, ``thresholds``,
   ``chute_env_version``.
 """
 
@@ -102,8 +104,13 @@ def markdown(rep: dict) -> str:
     for k in METRIC_NAMES:
         lines.append(f"| {k} | {m['before']['fit'][k]:.3g} | {m['after']['fit'][k]:.3g} | "
                      f"{m['before']['heldout'][k]:.3g} | {m['after']['heldout'][k]:.3g} |")
-    lines += ["", "Positions use the horizontal wind reconstructed from each drop's GPS track (docs/sysid.md).", "",
-              "## What remains", ""]
+    lines += ["", "Positions use the horizontal wind reconstructed from each drop's GPS track (docs/sysid.md)."]
+    swing = rep.get("gust_swing")
+    if swing:
+        floors = ", ".join(f"{k} {v:.2f} deg" for k, v in swing["tilt_floor_rms_deg"].items()) or "none uncontrolled"
+        lines += ["", f"Turbulence: {swing['intensity']:.2f} of the MIL-spec light intensity ({swing['source']}); the "
+                  f"gust swing under the uncontrolled drops' tilt channel (RMS): {floors}."]
+    lines += ["", "## What remains", ""]
     if rep["unexplained"]:
         lines.append("A significant residual remains that no candidate explains:")
         lines += [f"- {r}" for r in rep["remaining"]]

@@ -15,7 +15,8 @@ channel    quantity                                                             
            fast vertical effects, free of the slow gust drift)
 ``r``      yaw rate (the heading itself, which wraps, is reported, not fitted)    0.01 rad/s
 ``tilt``   10-s RMS envelope of the tilt angle (phase-free: gust-excited swings    0.01 rad
-           cannot be replayed, their size can)
+           cannot be replayed, their size can: the replay's envelope is added in
+           quadrature to the gust swing of :mod:`chute_env.sysid.gust_swing`)
 ``l1..4``  riser lengths against the telemetry (when logged)                      0.03
 =========  =====================================================================  =======
 
@@ -65,6 +66,15 @@ def tilt_envelope(euler: np.ndarray) -> np.ndarray:
     return np.sqrt(uniform_filter1d(tilt**2, k, mode="nearest"))
 
 
+def tilt_floor(flight: Flight) -> np.ndarray | float:
+    """The gust-driven tilt envelope (rad) at the flight's measured heights, added to a replay's in quadrature
+    (:mod:`chute_env.sysid.gust_swing`); 0 where the flight has none."""
+    if flight.tilt_floor is None:
+        return 0.0
+    h, g = flight.tilt_floor
+    return np.interp(flight.pos_u[:, 2] - flight.z_ground_msl, h, g)
+
+
 def wind_basis(flight: Flight) -> np.ndarray:
     """A (n, m): the horizontal displacement at each grid time per unit wind correction at each altitude node."""
     z = flight.pos_u[:, 2]
@@ -95,7 +105,8 @@ def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, 
     res["_yaw"] = np.where(live, np.angle(np.exp(1j * (flight.euler[:, 2] - out.euler[:, 2]))), np.nan)
     if np.isfinite(flight.rates_b[:, 2]).all():
         res["r"] = np.where(live, flight.rates_b[:, 2] - out.rates_b[:, 2], np.nan)
-    res["tilt"] = np.where(live, tilt_envelope(flight.euler) - tilt_envelope(out.euler), np.nan)
+    res["tilt"] = np.where(live, tilt_envelope(flight.euler) - np.hypot(tilt_envelope(out.euler), tilt_floor(flight)),
+                           np.nan)
     if flight.lbar is not None:
         for k in range(4):
             res[f"l{k + 1}"] = np.where(live, flight.lbar[:, k] - out.lbar[:, k], np.nan)
