@@ -1,6 +1,8 @@
 """Effects: physics the base model lacks, as plug-ins with one interface, off unless asked for.
 
-An effect has a registered ``name``, a ``description`` and named parameters with defaults, bounds and units. It
+An effect has a registered ``name``, a ``description``, named parameters with defaults, bounds and units, and
+``null``: the values of some of them at which it does nothing (identification claims it only where a fitted interval
+excludes one of them, :mod:`chute_env.sysid.pipeline`; empty: no such test). It
 changes a drop through three hooks: :meth:`Effect.modify_setup` (the drop's environment: air, winds),
 :meth:`Effect.modify_params` (the compiled model's parameters by name, a :class:`chute_env.kernel.SystemVector`
 holding the effect knobs of :data:`chute_env.kernel.SYSTEM_FIELDS`) and :meth:`Effect.modify_sensors` (what
@@ -62,6 +64,7 @@ class Effect:
     name = "base"
     description = ""
     params: dict[str, Param] = {}
+    null: dict[str, float] = {}  # parameter values at which the effect does nothing (all of them together)
 
     def values(self, given: dict | None = None) -> dict[str, float]:
         """Defaults completed by ``given``; unknown names and out-of-bounds values are errors naming them."""
@@ -93,7 +96,7 @@ class Effect:
         return sensors
 
     def describe(self) -> dict:
-        return {"name": self.name, "description": self.description,
+        return {"name": self.name, "description": self.description, "null": dict(self.null),
                 "params": {k: {"default": p.default, "bounds": list(p.bounds), "unit": p.unit,
                                "description": p.description} for k, p in self.params.items()}}
 
@@ -180,6 +183,7 @@ class Breathing(Effect):
     params = {"amplitude": Param(0.08, (0.0, 0.3), "-", "relative drag-area amplitude"),
               "frequency_hz": Param(0.15, (0.02, 1.0), "Hz"),
               "phase_rad": Param(0.0, (-math.pi, math.pi), "rad", period=2.0 * math.pi)}
+    null = {"amplitude": 0.0}
 
     def modify_params(self, sp, v):
         sp.breathing_amplitude, sp.breathing_frequency_hz = v["amplitude"], v["frequency_hz"]
@@ -193,6 +197,7 @@ class VerticalAir(Effect):
     params = {"w_peak_mps": Param(2.0, (-6.0, 6.0), "m/s"), "radius_m": Param(600.0, (50.0, 5000.0), "m"),
               "x_m": Param(0.0, (-20000.0, 20000.0), "m", "centre east of the target"),
               "y_m": Param(0.0, (-20000.0, 20000.0), "m", "centre north of the target")}
+    null = {"w_peak_mps": 0.0}
 
     def modify_setup(self, setup, v):
         row = np.array([[v["x_m"], v["y_m"], v["radius_m"], v["w_peak_mps"]]])
@@ -206,6 +211,7 @@ class PMAAsymmetry(Effect):
     description = "one PMA riser slower (transition time factor) and/or weaker (drive factor) than the others"
     params = {"riser": Param(1.0, (1.0, 4.0), "-", "riser number 1-4"),
               "tau_factor": Param(1.8, (0.3, 5.0), "-"), "drive_factor": Param(1.0, (0.0, 2.0), "-")}
+    null = {"tau_factor": 1.0, "drive_factor": 1.0}
 
     def modify_params(self, sp, v):
         k = int(round(v["riser"])) - 1
@@ -218,6 +224,7 @@ class RiggingYawBias(Effect):
     name = "rigging_yaw_bias"
     description = "a steady turn from asymmetric rigging: a constant yaw-moment coefficient added to Eq. 23"
     params = {"cn0": Param(2e-4, (-3e-3, 3e-3), "-")}
+    null = {"cn0": 0.0}
 
     def modify_params(self, sp, v):
         sp.cn0 += v["cn0"]
@@ -228,6 +235,7 @@ class TemperatureOffset(Effect):
     name = "temperature_offset"
     description = "a non-standard day: ISA + dT, changing the density (descent rate, apparent masses)"
     params = {"delta_t_k": Param(15.0, (-40.0, 40.0), "K")}
+    null = {"delta_t_k": 0.0}
 
     def modify_setup(self, setup, v):
         return dataclasses.replace(setup, temperature_offset_k=setup.temperature_offset_k + v["delta_t_k"])
@@ -239,6 +247,7 @@ class ControlDrag(Effect):
     description = ("drag changing with the number of vented risers (the paper's suggested refinement): C_D (1 + d1) "
                    "with one, (1 + d2) with two")
     params = {"d1": Param(-0.05, (-0.4, 0.4), "-"), "d2": Param(-0.10, (-0.4, 0.4), "-")}
+    null = {"d1": 0.0, "d2": 0.0}
 
     def modify_params(self, sp, v):
         sp.cd_vented1, sp.cd_vented2 = v["d1"], v["d2"]
@@ -250,6 +259,7 @@ class PendulumInstability(Effect):
     description = ("an unstable canopy with trim angle a0: normal force C_N = C_Na/(2 a0^2) (a^3 - a0^2 a) "
                    "(Orion paper, Eq. 6)")
     params = {"cn_alpha_per_rad": Param(0.6, (0.0, 3.0), "1/rad"), "trim_deg": Param(12.0, (2.0, 30.0), "deg")}
+    null = {"cn_alpha_per_rad": 0.0}
 
     def modify_params(self, sp, v):
         sp.cn_alpha_per_rad, sp.trim_rad = v["cn_alpha_per_rad"], math.radians(v["trim_deg"])

@@ -39,14 +39,7 @@ FULL = {
     "control_drag": {"d1": -0.10, "d2": -0.20},
     "pendulum_instability": {"cn_alpha_per_rad": 2.25, "trim_deg": 15.0},
 }
-NULL = {
-    "breathing": {"amplitude": 0.0},
-    "vertical_air": {"w_peak_mps": 0.0},
-    "pma_asymmetry": {"tau_factor": 1.0, "drive_factor": 1.0},
-    "rigging_yaw_bias": {"cn0": 0.0},
-    "control_drag": {"d1": 0.0, "d2": 0.0},
-    "pendulum_instability": {"cn_alpha_per_rad": 0.0},
-}
+NULL = {name: EFFECTS[name].null for name in FULL}  # the library's own no-effect values
 
 
 def sized_values(name: str, size: float) -> dict[str, float]:

@@ -105,6 +105,9 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
             "k_cd0": {"true": k_true, "value": rep["factors"]["k_cd0"]["value"], "ci95": [lo, hi],
                       "inside": bool(lo <= k_true <= hi)},
             "injected": {e.name: v for e, v in effects}, "claimed": sorted(claimed),
+            "claimed_params": {e["name"]: {k: {"value": p["value"], "ci95": p["ci95"]} for k, p in e["params"].items()}
+                               for e in rep["effects"]},
+            "not_significant": [e["name"] for e in rep.get("not_significant", [])],
             "named": (not claimed if case == "none" or case.startswith("user:")
                       else all(e.name in claimed for e, _ in effects)),
             "unexplained": rep["unexplained"], "remaining": rep["remaining"], "params": params,

@@ -15,6 +15,7 @@ class SluggishYaw(Effect):
     name = "sluggish_yaw"
     description = "weaker yaw damping than the paper's: the yaw-rate e-folding time T_r of Eq. 23 times a factor"
     params = {"factor": Param(3.0, (0.2, 10.0), "-", "multiplies T_r = 2 s")}
+    null = {"factor": 1.0}
 
     def modify_params(self, sp, v):
         sp.yaw_damping_time_s *= v["factor"]
@@ -25,6 +26,7 @@ class GpsVelocityScale(Effect):
     name = "gps_velocity_scale"
     description = "a GPS receiver whose velocities are scaled: it changes what is measured, not the flight"
     params = {"scale": Param(1.05, (0.8, 1.2), "-", "logged velocity / true velocity")}
+    null = {"scale": 1.0}
 
     def modify_sensors(self, sensors, v):
         # validated again: the product must stay inside SensorConfig's range

@@ -15,7 +15,7 @@ from chute_env.synth import SensorConfig, write_campaign, write_synthetic_drop
 from chute_env.sysid import flight
 from chute_env.sysid.compatibility import estimate_gps_latency, estimate_imu_offset
 from chute_env.sysid.flight import FlightDataError, load_flight
-from chute_env.sysid.pipeline import run_sysid
+from chute_env.sysid.pipeline import not_distinguished, run_sysid
 from chute_env.sysid.replay import AERO, replay
 from chute_env.sysid.report import write_report
 
@@ -175,6 +175,36 @@ def test_list_effects_json_matches_the_library_and_takes_user_modules(capsys):
     for e in lib:
         for p in e["params"].values():
             assert p["bounds"][0] <= p["default"] <= p["bounds"][1] and "unit" in p
+        for k, v in e["null"].items():
+            assert e["params"][k]["bounds"][0] <= v <= e["params"][k]["bounds"][1]
+
+
+def test_every_library_effect_does_nothing_at_its_null_values(one_drop):
+    """``Effect.null`` is what the significance rule tests against: at those values the replay must be the bare
+    model's, sample for sample (the other parameters at their defaults)."""
+    f = load_flight(one_drop)
+    with_null = [name for name, e in EFFECTS.items() if e.null]
+    assert {"breathing", "vertical_air", "pma_asymmetry", "rigging_yaw_bias", "temperature_offset", "control_drag",
+            "pendulum_instability"} <= set(with_null)
+    base = (AERO, AERO.values({}))
+    outs = replay([f], [(0, (base,))] + [(0, (base, (EFFECTS[n], EFFECTS[n].values(EFFECTS[n].null))))
+                                        for n in with_null])
+    for name, o in zip(with_null, outs[1:], strict=True):
+        np.testing.assert_allclose(o.pos_u, outs[0].pos_u, atol=1e-9, err_msg=name)
+        np.testing.assert_allclose(o.euler, outs[0].euler, atol=1e-9, err_msg=name)
+
+
+def test_an_effect_whose_intervals_hold_its_null_is_not_distinguished():
+    def kept(name, **params):
+        return {"name": name, "params": {k: {"value": v, "ci95": ci, "fitted": fitted}
+                                         for k, (v, ci, fitted) in params.items()}}
+    drag_7901 = kept("control_drag", d1=(-0.041, [-0.114, 0.031], True), d2=(-0.032, [-0.069, 0.005], True))
+    drag_real = kept("control_drag", d1=(-0.09, [-0.16, 0.01], True), d2=(-0.2, [-0.26, -0.14], True))
+    thermal = kept("vertical_air", w_peak_mps=(1.6, [-2.7, 5.9], True), radius_m=(900.0, [300.0, 1500.0], True))
+    pma_fixed = kept("pma_asymmetry", riser=(2.0, [2.0, 2.0], False), tau_factor=(1.1, [0.9, 1.3], False),
+                     drive_factor=(0.9, [0.7, 1.1], False))
+    assert not_distinguished([drag_7901, drag_real, thermal, pma_fixed]) == ["control_drag", "vertical_air"]
+    assert not_distinguished([drag_real]) == []
 
 
 def test_sysid_cli_rejects_a_folder_that_is_no_log(tmp_path, capsys):

@@ -492,6 +492,35 @@ def _with_intervals(result) -> tuple[list[dict], dict]:
     return effects, base_ci
 
 
+def _final_fit(sp: Split, structure: Structure, free_of: dict, run_many):
+    """The base factors and the kept effects refitted together on the fitting drops, standard errors the larger of
+    the asymptotic and the delete-one-drop jackknife's (section 5 of docs/sysid.md): the fit, the effects and the
+    base factors with their intervals."""
+    result = fitmod.fit(sp.fit, with_free(structure, free_of))
+    se_jack = fitmod.jackknife_se(sp.fit, result.structure, run_many)
+    if se_jack is not None:
+        result.dof = np.where(se_jack > result.se, len(sp.fit.flights) - 1.0, math.inf)
+        result.se = np.maximum(result.se, se_jack)
+    return (result, *_with_intervals(result))
+
+
+def not_distinguished(effects: list[dict]) -> list[str]:
+    """The kept effects (as :func:`_with_intervals` lists them) that the campaign cannot tell from no effect: every
+    parameter of the effect's ``null`` (its no-effect values) that was fitted has the null value inside its 95 %
+    interval. An effect without a fitted null parameter has no such test and stays. The rule in one sentence: an
+    effect is claimed only when the drop-to-drop spread of the fit excludes that it does nothing. A claim can pass
+    the held-out tests on one drop's air (seed 7901 at 0.3: a vented-riser drag of d1 -0.04 [-0.11, 0.03], d2 -0.03
+    [-0.07, 0.005], claimed beside the truth in five cases whose drops it shares) while the jackknife over the
+    fitting drops sees no effect."""
+    out = []
+    for e in effects:
+        null = EFFECTS[e["name"]].null
+        tested = [(k, v) for k, v in null.items() if e["params"].get(k, {}).get("fitted")]
+        if tested and all(e["params"][k]["ci95"][0] <= v <= e["params"][k]["ci95"][1] for k, v in tested):
+            out.append(e["name"])
+    return out
+
+
 @dataclass(frozen=True)
 class SysidResult:
     """What :func:`run_sysid` found: ``report``, the content of report.json (keys in :mod:`chute_env.sysid.report`;
@@ -609,8 +638,10 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         sp.fit.noise = sp.heldout.noise = noise
         say(f"filter noise on the prior's residuals {noise.to_json()}")
     swing = set_tilt_floor(sp, noise.vertical.intensity)
-    say(f"gust swing at {swing['intensity']:.2f} of the MIL-spec light turbulence: tilt "
-        f"{min(swing['tilt_floor_rms_deg'].values()):.2f}-{max(swing['tilt_floor_rms_deg'].values()):.2f} deg RMS")
+    floors = swing["tilt_floor_rms_deg"].values()
+    say(f"gust swing at {swing['intensity']:.2f} of the MIL-spec light turbulence: "
+        + (f"tilt {min(floors):.2f}-{max(floors):.2f} deg RMS in the uncontrolled drops" if floors
+           else "no uncontrolled drop to floor"))
     baseline, steps, scales = two_step_baseline(sp.fit, prior)
     sp.heldout.scales = scales
     say(f"baseline {baseline.terms[0].values}")
@@ -628,12 +659,14 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     current, rounds, free_of = _forward_selection(sp, baseline, cands, prior, say, run_many)
     if method == "filter-error" and current is not baseline:
         _estimate_noise(sp, current, sp.fit.noise)
-    result = fitmod.fit(sp.fit, with_free(current, free_of))
+    result, effects, base_ci = _final_fit(sp, current, free_of, run_many)
+    not_significant = []
+    while weak := not_distinguished(effects):
+        not_significant += [e for e in effects if e["name"] in weak]
+        say(f"not significant, dropped: {', '.join(weak)} (every no-effect value inside its 95 % interval)")
+        current = Structure([t for t in current.terms if t.effect.name not in weak])
+        result, effects, base_ci = _final_fit(sp, current, free_of, run_many)
     final = result.structure
-    se_jack = fitmod.jackknife_se(sp.fit, final, run_many)
-    if se_jack is not None:
-        result.dof = np.where(se_jack > result.se, len(sp.fit.flights) - 1.0, math.inf)
-        result.se = np.maximum(result.se, se_jack)
     tests_after = {"fit": residual_tests(sp.fit, final), "heldout": residual_tests(sp.heldout, final)}
     remaining = remaining_structure([(sp.fit, tests_after["fit"]), (sp.heldout, tests_after["heldout"])])
     sparse = sparse_residual_model(sp.fit, sp.heldout, final)
@@ -643,7 +676,6 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     far = drag_far_from_declared(final.terms[0].values["k_cd0"], prior["k_cd0"])
     if far:
         remaining.append(far)
-    effects, base_ci = _with_intervals(result)
     wind = _smoothed_winds(sp, final) if sp.fit.noise is not None else {}
     return SysidResult({
         "method": method,
@@ -658,6 +690,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "baseline": {"steps": steps, "factors": baseline.terms[0].values},
         "factors": base_ci,
         "effects": effects,
+        "not_significant": not_significant,
         "unexplained": bool(remaining),
         "remaining": remaining,
         "attribution": rounds,

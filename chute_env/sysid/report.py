@@ -3,7 +3,9 @@
 ``report.json`` keys (a public contract; add, never rename):
 
 - ``effects``: ``[{"name", "params": {NAME: {"value", "ci95": [lo, hi], "se", "fitted"}}}]``, empty when none is
-  supported; ``factors``: the base factors k_cd0, k_cda, k_cm likewise;
+  supported; ``not_significant``: effects the attribution kept but the final fit could not tell from no effect
+  (each null value of the effect inside its 95 % interval), dropped, listed likewise; ``factors``: the base factors
+  k_cd0, k_cda, k_cm likewise;
 - ``unexplained``: true when a significant residual structure remains that no candidate explains, with
   ``remaining`` (its signature, in words) and ``sparse_regression``;
 - ``metrics``: ``before`` / ``after``, each with ``fit`` and ``heldout`` blocks of ``position_rms_m``,
@@ -95,6 +97,11 @@ def markdown(rep: dict) -> str:
                 lines.append(f"| {e['name']} | {k} | {p['value']:.4g} | {ci} |")
     else:
         lines.append("No candidate effect is supported by the held-out drops.")
+    for e in rep.get("not_significant", []):
+        ci = ", ".join(f"{k} {p['value']:.4g} [{p['ci95'][0]:.4g}, {p['ci95'][1]:.4g}]"
+                       for k, p in e["params"].items() if p["fitted"])
+        lines.append(f"\n{e['name']} passed the held-out tests but is not claimed: its no-effect value lies inside "
+                     f"every 95 % interval that tests it ({ci}).")
     lines += ["", "## Base factors (Eqs. 25-26, Table 4 style)", "", "| factor | value | 95 % interval |",
               "|---|---|---|"]
     for k, p in rep["factors"].items():
