@@ -3,8 +3,9 @@
 For every case and seed a campaign of six drops (two uncontrolled, four with the open-loop excitation input) is
 flown in ``configs/scenarios/sysid.yaml`` (sheared wind, Dryden turbulence at 0.3 of the MIL-spec intensity,
 sensor noise and bias, an IMU clock offset, a dropsonde that differs from the truth) with the effect's parameters
-drawn at random from the ranges below; the pipeline is not told the effect. Recorded per run: the effects claimed,
-whether the injected one is among them, each injected parameter against its reported 95 % interval, the held-out
+drawn at random from the ranges below; the pipeline is not told the effect. Recorded per run: the effects claimed
+(with their fitted parameters and intervals), those dropped as not told from no effect, whether the injected one is
+among them, each injected parameter against its reported 95 % interval, the held-out
 metrics before and after, and whether a residual was reported unexplained.
 
 Run: ``python -m chute_env.eval.sysid_study --seeds 4 --out sysid-study`` (about 40 s per campaign here).

@@ -12,9 +12,10 @@ descent in the scenario's turbulence model (MIL-F-8785C light Dryden gusts cross
 release state, the mean square taken over them at each height above ground. The intensity is the one the
 filter-error method's noise fit finds on the vertical axis (:func:`chute_env.sysid.filter_error.fit_noise`): the
 vertical gusts are what the descent rate measures, and the MIL-spec model ties the horizontal gusts that swing the
-canopy to them. An approximation, stated: the quadrature sum holds for small angles, where the swing is linear in
-the gusts; a canopy whose own dynamics differ (a pendulum instability) swings differently in the same air, which
-the replay of that candidate carries, not the floor.
+canopy to them. The pipeline floors the uncontrolled drops only (:func:`chute_env.sysid.pipeline.set_tilt_floor`
+says why). An approximation, stated: the quadrature sum holds for small angles, where the swing is linear in the
+gusts; a canopy whose own dynamics differ (a pendulum instability) swings differently in the same air, which the
+replay of that candidate carries, not the floor.
 """
 
 from __future__ import annotations

@@ -510,8 +510,8 @@ def not_distinguished(effects: list[dict]) -> list[str]:
     interval. An effect without a fitted null parameter has no such test and stays. The rule in one sentence: an
     effect is claimed only when the drop-to-drop spread of the fit excludes that it does nothing. A claim can pass
     the held-out tests on one drop's air (seed 7901 at 0.3: a vented-riser drag of d1 -0.04 [-0.11, 0.03], d2 -0.03
-    [-0.07, 0.005], claimed beside the truth in five cases whose drops it shares) while the jackknife over the
-    fitting drops sees no effect."""
+    [-0.07, 0.005], claimed where it was not injected in five of the study's ten cases, whose drops they share) while
+    the jackknife over the fitting drops sees no effect."""
     out = []
     for e in effects:
         null = EFFECTS[e["name"]].null

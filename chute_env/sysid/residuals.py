@@ -15,8 +15,9 @@ channel    quantity                                                             
            fast vertical effects, free of the slow gust drift)
 ``r``      yaw rate (the heading itself, which wraps, is reported, not fitted)    0.01 rad/s
 ``tilt``   10-s RMS envelope of the tilt angle (phase-free: gust-excited swings    0.01 rad
-           cannot be replayed, their size can: the replay's envelope is added in
-           quadrature to the gust swing of :mod:`chute_env.sysid.gust_swing`)
+           cannot be replayed, their size can: in the uncontrolled drops the
+           replay's envelope is added in quadrature to the gust swing of
+           :mod:`chute_env.sysid.gust_swing`)
 ``l1..4``  riser lengths against the telemetry (when logged)                      0.03
 =========  =====================================================================  =======
 
