@@ -55,6 +55,7 @@ from chute_env.sysid.residuals import (
     residual_scales,
     spectral_peak,
     tilt_envelope,
+    tilt_floor,
     vertical_air_needed,
     whiteness,
 )
@@ -564,8 +565,7 @@ def set_tilt_floor(sp: Split, intensity: float) -> dict:
         if f.controlled:
             continue
         f.tilt_floor = gust_swing(f, intensity)
-        floor = np.interp(f.pos_u[:, 2] - f.z_ground_msl, *f.tilt_floor)
-        per[f.name] = float(np.degrees(np.sqrt(np.mean(floor**2))))
+        per[f.name] = float(np.degrees(np.sqrt(np.mean(tilt_floor(f) ** 2))))
     return {"intensity": float(intensity), "source": "the filter's noise fit, vertical axis, on the prior's "
             "residuals of the fitting drops", "tilt_floor_rms_deg": per}
 
