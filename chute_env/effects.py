@@ -105,7 +105,14 @@ EFFECTS: dict[str, Effect] = {}
 
 
 def register_effect(cls: type[Effect]) -> type[Effect]:
-    """Class decorator: add an effect to the library under its ``name``."""
+    """Class decorator: add an effect to the library under its ``name``. Its ``null`` must name its own parameters
+    at values inside their bounds (identification tests against them): otherwise a ValueError naming both."""
+    for k, v in cls.null.items():
+        p = cls.params.get(k)
+        if p is None:
+            raise ValueError(f"effect {cls.name!r}: null names {k!r}, not one of its parameters {sorted(cls.params)}")
+        if not (math.isfinite(v) and p.bounds[0] <= v <= p.bounds[1]):
+            raise ValueError(f"effect {cls.name!r}: null {k} = {v} outside [{p.bounds[0]}, {p.bounds[1]}] {p.unit}")
     EFFECTS[cls.name] = cls()
     return cls
 

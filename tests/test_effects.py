@@ -114,3 +114,18 @@ def test_user_effect_from_an_import_path(tmp_path, monkeypatch, system):
         EFFECTS.pop("heavy_canopy", None)
     with pytest.raises(ValueError, match="cannot be imported"):
         load_effect_module("no_such_module_xyz")
+
+
+@pytest.mark.parametrize("null, message", [({"gain": 1.0}, "null names 'gain'"),
+                                           ({"factor": 0.5}, r"null factor = 0.5 outside \[1.0, 2.0\]")])
+def test_an_effects_null_must_name_its_parameters_inside_their_bounds(null, message):
+    from chute_env.effects import Effect, Param, register_effect
+
+    class Bad(Effect):
+        name = "bad_null"
+        params = {"factor": Param(1.1, (1.0, 2.0), "-")}
+
+    Bad.null = null
+    with pytest.raises(ValueError, match=message):
+        register_effect(Bad)
+    assert "bad_null" not in EFFECTS
