@@ -255,6 +255,31 @@ def test_sysid_refuses_rates_in_degrees(synth_dir, tmp_path):
         load_flight(tmp_path / "deg")
 
 
+def test_sysid_reads_noisy_rates_in_radians_and_refuses_negated_ones(tmp_path):
+    """The rate check brackets the slope between the two regressions (slope_bracket): a body rate whose implied
+    rate is twice as noisy as its signal regresses at about 0.2-0.3 on it, yet the bracket holds the true 1 (a
+    radian log is read); rates in degrees or negated are refused, naming the column."""
+    from chute_env.sysid.flight import RATE_SLOPE, slope_bracket
+
+    rng = np.random.default_rng(5)
+    true = np.sin(np.linspace(0.0, 60.0, 3000)) * 0.02
+    implied = true + rng.normal(0.0, 0.03, true.size)
+    measured = true + rng.normal(0.0, 0.01, true.size)
+    lo, hi = slope_bracket(implied, measured)
+    assert lo < RATE_SLOPE[0] and lo < 1.0 < hi <= RATE_SLOPE[1] * 3
+    assert slope_bracket(implied, np.degrees(measured))[0] > RATE_SLOPE[1]
+    assert slope_bracket(implied, -measured) == (0.0, 0.0)
+    turning = tmp_path / "excite"  # riser pulls turn it: rates well above the check's floor
+    assert main(["synth-drop", "--scenario", "sysid", "--controller", "excite", "--seed", "4", "--out",
+                 str(turning)]) == 0
+    load_flight(turning)
+    log = read_drop_log(turning)
+    tr = {k: (-v if k in ("p", "q", "r") else v) for k, v in log.trajectory.items()}
+    write_drop_log(tmp_path / "neg", tr, log.wind, {k: v for k, v in log.meta.items() if k != "format_version"})
+    with pytest.raises(FlightDataError, match=r"column '[pqr]'.*0.00-0.00 x the rate implied"):
+        load_flight(tmp_path / "neg")
+
+
 @pytest.mark.parametrize("overrides, msg", [
     ({"wind": {"type": "uniform", "uniform_mps": [80, 0]}}, "uniform_mps"),
     ({"wind": {"type": "table", "z_agl_m": [0, 100], "wx_mps": [1, 90], "wy_mps": [0, 0]}}, "wind speed 90.0"),

@@ -234,12 +234,25 @@ def check_plausible(tpath: Path, tg, pos_spl, ti, eul_spl, rate_spl, *, system: 
                 "(deg/s give 57 x)")
         if rms_x < MIN_RATE_RMS:
             continue
-        slope = float(np.dot(x, y) / np.dot(x, x))
-        if not RATE_SLOPE[0] <= slope <= RATE_SLOPE[1]:
+        lo, hi = slope_bracket(x, y)
+        if hi < RATE_SLOPE[0] or lo > RATE_SLOPE[1]:
             raise FlightDataError(
-                f"{tpath}: column {c!r}: the body rate is {slope:.2f} x the rate implied by the attitude columns "
-                f"(allowed {RATE_SLOPE[0]}-{RATE_SLOPE[1]} x): rates must be rad/s in the body frame {{b}} (deg/s "
-                "give 57 x)")
+                f"{tpath}: column {c!r}: the body rate is {lo:.2f}-{hi:.2f} x the rate implied by the attitude "
+                f"columns (allowed {RATE_SLOPE[0]}-{RATE_SLOPE[1]} x): rates must be rad/s in the body frame {{b}} "
+                "(deg/s give 57 x)")
+
+
+def slope_bracket(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """The slope of y against x where both carry independent errors: it lies between the regression of y on x,
+    cov / var(x) (biased towards 0 by the errors in x), and the inverse of the regression of x on y, var(y) / cov
+    (biased away from 0 by the errors in y). The implied rate is the derivative of a smoothed noisy attitude and
+    the measured rate is noisy too: at 0.3 of the MIL-spec turbulence, a drop's pitch rate regressed on its implied
+    rate gave 0.43 (correlation 0.63; the reverse regression 1.08), which alone refused two of thirty study
+    campaigns. (0, 0) where they do not rise together (a rate of the wrong sign)."""
+    cov = float(np.dot(x, y))
+    if cov <= 0.0:
+        return 0.0, 0.0
+    return cov / float(np.dot(x, x)), float(np.dot(y, y)) / cov
 
 
 def load_flight(folder: Path, *, name: str | None = None) -> Flight:
