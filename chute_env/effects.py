@@ -2,7 +2,9 @@
 
 An effect has a registered ``name``, a ``description``, named parameters with defaults, bounds and units, and
 ``null``: the values of some of them at which it does nothing (identification claims it only where a fitted interval
-excludes one of them, :mod:`chute_env.sysid.pipeline`; empty: no such test). It
+excludes one of them, :mod:`chute_env.sysid.pipeline`; empty: no such test), and optionally a ``signature``: the
+residual channels in which it shows apart from the base factors it trades with (identification measures the
+effect's own held-out gain there, :func:`chute_env.sysid.pipeline.direct_channels`; empty: every channel). It
 changes a drop through three hooks: :meth:`Effect.modify_setup` (the drop's environment: air, winds),
 :meth:`Effect.modify_params` (the compiled model's parameters by name, a :class:`chute_env.kernel.SystemVector`
 holding the effect knobs of :data:`chute_env.kernel.SYSTEM_FIELDS`) and :meth:`Effect.modify_sensors` (what
@@ -65,6 +67,9 @@ class Effect:
     description = ""
     params: dict[str, Param] = {}
     null: dict[str, float] = {}  # parameter values at which the effect does nothing (all of them together)
+    # Output-error residual channels (OUTPUT_CHANNELS) in which the effect shows apart from the base factors it trades
+    # with; identification measures the effect's own held-out gain in them (every channel when empty).
+    signature: tuple[str, ...] = ()
 
     def values(self, given: dict | None = None) -> dict[str, float]:
         """Defaults completed by ``given``; unknown names and out-of-bounds values are errors naming them."""
@@ -97,16 +102,25 @@ class Effect:
 
     def describe(self) -> dict:
         return {"name": self.name, "description": self.description, "null": dict(self.null),
+                "signature": list(self.signature),
                 "params": {k: {"default": p.default, "bounds": list(p.bounds), "unit": p.unit,
                                "description": p.description} for k, p in self.params.items()}}
 
 
 EFFECTS: dict[str, Effect] = {}
+# The output-error residual channels of chute_env.sysid.residuals.channels (docs/sysid.md), which a signature names.
+OUTPUT_CHANNELS = ("x", "y", "z", "vz", "vz_hp", "r", "tilt", "l1", "l2", "l3", "l4")
 
 
 def register_effect(cls: type[Effect]) -> type[Effect]:
     """Class decorator: add an effect to the library under its ``name``. Its ``null`` must name its own parameters
-    at values inside their bounds (identification tests against them): otherwise a ValueError naming both."""
+    at values inside their bounds (identification tests against them), its ``signature`` channels of
+    :data:`OUTPUT_CHANNELS`: otherwise a ValueError naming the field and value."""
+    sig = cls.signature
+    wrong = [sig] if isinstance(sig, str) else [c for c in sig if c not in OUTPUT_CHANNELS]
+    if wrong:
+        raise ValueError(f"effect {cls.name!r}: signature {sig!r}: {wrong} is not a tuple of channels of "
+                         f"{list(OUTPUT_CHANNELS)}")
     for k, v in cls.null.items():
         p = cls.params.get(k)
         if p is None:
@@ -255,6 +269,9 @@ class ControlDrag(Effect):
                    "with one, (1 + d2) with two")
     params = {"d1": Param(-0.05, (-0.4, 0.4), "-"), "d2": Param(-0.10, (-0.4, 0.4), "-")}
     null = {"d1": 0.0, "d2": 0.0}
+    # Vented most of the time under the excitation input, it is nearly a k_CD0 change on the drops it acts on; apart
+    # from k_CD0 it shows where the vented count changes: the high-passed descent rate steps.
+    signature = ("vz_hp",)
 
     def modify_params(self, sp, v):
         sp.cd_vented1, sp.cd_vented2 = v["d1"], v["d2"]

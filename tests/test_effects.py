@@ -129,3 +129,31 @@ def test_an_effects_null_must_name_its_parameters_inside_their_bounds(null, mess
     with pytest.raises(ValueError, match=message):
         register_effect(Bad)
     assert "bad_null" not in EFFECTS
+
+
+@pytest.mark.parametrize("signature, message", [("vz_hp", r"signature 'vz_hp': \['vz_hp'\] is not a tuple"),
+                                                (("vz_hp", "heading"), r"\['heading'\] is not a tuple of channels")])
+def test_an_effects_signature_must_name_residual_channels(signature, message):
+    """A signature is a tuple of the output-error residual channels (a bare string, a typo: refused, one line)."""
+    from chute_env.effects import Effect, Param, register_effect
+
+    class Bad(Effect):
+        name = "bad_signature"
+        params = {"factor": Param(1.1, (1.0, 2.0), "-")}
+
+    Bad.signature = signature
+    with pytest.raises(ValueError, match=message):
+        register_effect(Bad)
+    assert "bad_signature" not in EFFECTS
+
+
+def test_the_signature_names_the_channels_the_residuals_have():
+    """OUTPUT_CHANNELS, what a signature may name, is what chute_env.sysid.residuals.channels returns for a drop
+    with riser telemetry; the vented-riser drag's is the high-passed descent rate, and describe() lists it."""
+    from chute_env.effects import OUTPUT_CHANNELS
+    from chute_env.sysid.residuals import SIGMA
+
+    assert set(OUTPUT_CHANNELS) == (set(SIGMA) - {"riser"}) | {"l1", "l2", "l3", "l4"}
+    assert EFFECTS["control_drag"].signature == ("vz_hp",)
+    assert EFFECTS["control_drag"].describe()["signature"] == ["vz_hp"]
+    assert all(e.signature == () for n, e in EFFECTS.items() if n != "control_drag")

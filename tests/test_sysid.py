@@ -462,6 +462,20 @@ def test_a_channel_or_drop_made_significantly_worse_vetoes_a_claim():
     assert not claimable(good | {"direct_share": 0.2})  # the gain is the refit's, not the effect's
 
 
+def test_an_effects_own_gain_is_measured_in_its_signature_channels():
+    """direct_channels: the effect's signature where the held-out costs have it, else every channel (the filter-error
+    method leaves vz_hp out of its cost; an effect without a signature); _drop_sums adds a drop's channels."""
+    from chute_env.sysid.pipeline import _drop_sums, direct_channels
+
+    ho = {"z": 500.0, "vz_hp": 200.0, "r": 70.0, "_per_drop": [770.0],
+          "_per_drop_channels": [{"z": 500.0, "vz_hp": 200.0, "r": 70.0}]}
+    assert direct_channels(EFFECTS["control_drag"], ho) == ["vz_hp"]
+    assert direct_channels(EFFECTS["pendulum_instability"], ho) == ["z", "vz_hp", "r"]
+    no_hp = {"nu_z": 1.0, "r": 2.0, "_per_drop_channels": [{"nu_z": 1.0, "r": 2.0}]}
+    assert direct_channels(EFFECTS["control_drag"], no_hp) == ["nu_z", "r"]
+    assert _drop_sums(ho, ["vz_hp"]) == [200.0] and _drop_sums(ho, ["z", "r"]) == [570.0]
+
+
 def test_a_drag_factor_far_from_the_declared_one_is_reported_as_remaining():
     """k_CD0 more than 25 % off the declared value is a finding in itself (what a broad column reads as), with its
     direction; within that, nothing is said."""

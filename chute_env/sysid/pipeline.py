@@ -302,6 +302,24 @@ def worse_p(ho: dict, ho0: dict) -> tuple[float, str | None]:
     return min(rising, key=lambda t: t[0]) if rising else (1.0, None)
 
 
+def direct_channels(effect, ho: dict) -> list[str]:
+    """The held-out cost channels in which a candidate's own gain is measured: the effect's ``signature``
+    (:class:`chute_env.effects.Effect`) where the costs ``ho`` have any of it, else all of them. A vented riser's drag
+    is vented most of the time under the excitation input, so on the drops it acts on it is nearly a k_CD0 change,
+    and the summed cost of switching it off there reads the altitude and descent rate, the excited drop's gust drift
+    on one to three effective samples: switched off on seed 7906's excited held-out drop (0.3 of the MIL-spec
+    level) the fitted drag (d1 -0.057, d2 -0.128, truth -0.059, -0.185) lowered its summed cost by 9 % (its
+    altitude cost, on 1.3 effective samples, fell ninefold) while it raised the cost of the high-passed descent
+    rate, where the vented count's changes step the descent, by 34 %."""
+    present = [c for c in effect.signature if c in ho and not c.startswith("_")]
+    return present or [c for c in ho if not c.startswith("_")]
+
+
+def _drop_sums(ho: dict, chans: list[str]) -> list[float]:
+    """Each held-out drop's cost summed over the channels ``chans``."""
+    return [sum(cc.get(c, 0.0) for c in chans) for cc in ho["_per_drop_channels"]]
+
+
 def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: dict, k_cd0_prior: float) -> dict:
     """Fit one candidate on top of ``current`` (effect parameters and k_CD0 free) and score it on the held-out
     drops against :func:`null_reference`: overall, per channel and per drop."""
@@ -315,12 +333,15 @@ def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: 
     err_ch = {c: 1.0 - ho[c] / ho0[c] for c in ho if not c.startswith("_") and ho0.get(c, 0.0) > 0}
     err_drop = [1.0 - a / b for a, b in zip(ho["_per_drop"], ho0["_per_drop"], strict=True)]
     # The same fit with the effect switched off on the held-out drops: a candidate that only absorbs one fitting
-    # drop's oddity (and so improves k_CD0) helps the held-out drops without acting on them.
+    # drop's oddity (and so improves k_CD0) helps the held-out drops without acting on them. Measured in the
+    # effect's signature channels where it declares them (direct_channels).
     off = _heldout_costs(sp, Structure(res.structure.terms[:-1]))
-    direct = [1.0 - a / b for a, b in
-              zip(on_reference_samples(ho_own, off)["_per_drop"], off["_per_drop"], strict=True)]
-    gain = j_ho0 - j_ho
-    share = (sum(on_reference_samples(off, ho0)["_per_drop"]) - j_ho) / gain if gain > 0 else 0.0
+    own = direct_channels(cand.effect, ho0)
+    on_off, off_0 = (_drop_sums(h, own) for h in (on_reference_samples(ho_own, off), on_reference_samples(off, ho0)))
+    off_s, on_0, ref_0 = _drop_sums(off, own), _drop_sums(ho, own), _drop_sums(ho0, own)
+    direct = [1.0 - a / b if b > 0 else 0.0 for a, b in zip(on_off, off_s, strict=True)]
+    gain = sum(ref_0) - sum(on_0)
+    share = (sum(off_0) - sum(on_0)) / gain if gain > 0 else 0.0
     p = f_test(j_fit0, res.cost, len(cand.free), res.n_eff, len(res.structure.free))
     p_worse, worse_where = worse_p(ho, ho0)
     return {"name": cand.effect.name, "structure": res.structure, "fit_cost": res.cost, "heldout_cost": j_ho,
@@ -328,6 +349,7 @@ def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: 
             "worse_p": p_worse, "worse_channel": worse_where,
             "err_heldout_by_channel": err_ch, "err_channel_max": max(err_ch.values(), default=0.0),
             "err_heldout_by_drop": err_drop, "err_direct_by_drop": direct, "direct_share": share,
+            "direct_channels": own,
             "err_fit": 1.0 - res.cost / j_fit0 if j_fit0 > 0 else 0.0, "f_p": p,
             "params": dict(res.structure.terms[-1].values)}
 
