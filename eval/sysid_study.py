@@ -53,8 +53,8 @@ USER_MODULE = Path(__file__).resolve().parents[1] / "examples" / "user_effects.p
 
 
 # What a study row keeps of each round's candidates: the evidence every attribution rule reads.
-ATTRIBUTION_KEYS = ("name", "err_heldout", "err_channel_max", "direct_share", "err_direct_by_drop", "f_p", "worse_p",
-                    "worse_channel", "claimable")
+ATTRIBUTION_KEYS = ("name", "err_heldout", "err_channel_max", "direct_share", "err_direct_by_drop", "direct_channels",
+                    "f_p", "worse_p", "worse_channel", "claimable")
 LIBRARY = tuple(EFFECTS)  # the candidates: the package's library, before any user module registers
 
 

@@ -257,7 +257,7 @@ def test_sysid_refuses_rates_in_degrees(synth_dir, tmp_path):
 
 def test_sysid_reads_noisy_rates_in_radians_and_refuses_negated_ones(tmp_path):
     """The rate check brackets the slope between the two regressions (slope_bracket): a body rate whose implied
-    rate is twice as noisy as its signal regresses at about 0.2-0.3 on it, yet the bracket holds the true 1 (a
+    rate is twice as noisy as its signal regresses at about 0.2 on it, yet the bracket holds the true 1 (a
     radian log is read); rates in degrees or negated are refused, naming the column."""
     from chute_env.sysid.flight import RATE_SLOPE, slope_bracket
 
