@@ -116,35 +116,25 @@ def test_user_effect_from_an_import_path(tmp_path, monkeypatch, system):
         load_effect_module("no_such_module_xyz")
 
 
-@pytest.mark.parametrize("null, message", [({"gain": 1.0}, "null names 'gain'"),
-                                           ({"factor": 0.5}, r"null factor = 0.5 outside \[1.0, 2.0\]")])
-def test_an_effects_null_must_name_its_parameters_inside_their_bounds(null, message):
+@pytest.mark.parametrize("field, value, message", [
+    ("null", {"gain": 1.0}, "null names 'gain'"),
+    ("null", {"factor": 0.5}, r"null factor = 0.5 outside \[1.0, 2.0\]"),
+    ("signature", "vz_hp", r"signature 'vz_hp': \['vz_hp'\] is not a tuple"),
+    ("signature", ("vz_hp", "heading"), r"\['heading'\] is not a tuple of channels"),
+])
+def test_an_effects_null_and_signature_are_checked_when_registered(field, value, message):
+    """Its null must name its own parameters inside their bounds; its signature is a tuple of the output-error
+    residual channels (a bare string, a typo): otherwise refused in one line, and not registered."""
     from chute_env.effects import Effect, Param, register_effect
 
     class Bad(Effect):
-        name = "bad_null"
+        name = "bad_effect"
         params = {"factor": Param(1.1, (1.0, 2.0), "-")}
 
-    Bad.null = null
+    setattr(Bad, field, value)
     with pytest.raises(ValueError, match=message):
         register_effect(Bad)
-    assert "bad_null" not in EFFECTS
-
-
-@pytest.mark.parametrize("signature, message", [("vz_hp", r"signature 'vz_hp': \['vz_hp'\] is not a tuple"),
-                                                (("vz_hp", "heading"), r"\['heading'\] is not a tuple of channels")])
-def test_an_effects_signature_must_name_residual_channels(signature, message):
-    """A signature is a tuple of the output-error residual channels (a bare string, a typo: refused, one line)."""
-    from chute_env.effects import Effect, Param, register_effect
-
-    class Bad(Effect):
-        name = "bad_signature"
-        params = {"factor": Param(1.1, (1.0, 2.0), "-")}
-
-    Bad.signature = signature
-    with pytest.raises(ValueError, match=message):
-        register_effect(Bad)
-    assert "bad_signature" not in EFFECTS
+    assert "bad_effect" not in EFFECTS
 
 
 def test_the_signature_names_the_channels_the_residuals_have():
