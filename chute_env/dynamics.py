@@ -369,14 +369,6 @@ def payload_bottom_height(x, zbot: float, z_ground: float) -> float:
 
 
 @njit(cache=True)
-def run_pmas(p, target, dt, tau, sp) -> None:
-    """Move the four PMA pressures p (in place) towards their targets over dt (s), riser k at the rate
-    1 / (tau tau_factor_k)."""
-    for kk in range(4):
-        p[kk] = pressure_after(p[kk], target[kk], dt, tau * sp[P_TAUK + kk])
-
-
-@njit(cache=True)
 def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h, nsub, rec, nrec) -> None:
     """Advance drop i by nsub RK4 steps of h (s): turbulence, PMA pressures, ground contact, divergence. Long because
     it is the compiled per-drop loop of the batch kernel (numba, no allocation per substep)."""
@@ -450,11 +442,6 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h
             rec[i, n, NX + 4], rec[i, n, NX + 5], rec[i, n, NX + 6] = wind_u(x, gust, env, wtab, therm)
             nrec[i] = n + 1
         if landed:
-            # The body stops at the touchdown instant; the PMAs keep running to the end of the decision step, so the
-            # risers the simulator reports then are those at the step's end, the time a logger stores them at (a
-            # replay landing a few substeps early otherwise compares risers stopped mid-transition with measured
-            # ones, up to 0.13 of relative length against 0.007 noise: docs/sysid.md, section 4).
-            run_pmas(P[i], target[i], (nsub - 1 - s) * h, tau, sp)
             status[i] = LANDED
             return
 

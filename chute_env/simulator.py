@@ -303,8 +303,7 @@ class Simulator:
     # -- stepping ----------------------------------------------------------------------------------------
     @property
     def lbar(self) -> np.ndarray:
-        """Relative riser lengths l-bar (N, 4), 0 pressurized .. 1 vented; at the end of the last decision step (for a
-        drop that landed in it, the PMAs ran on from the touchdown instant to the step's end)."""
+        """Relative riser lengths l-bar (N, 4), 0 pressurized .. 1 vented."""
         return relative_length(self.P)
 
     @property
@@ -318,8 +317,7 @@ class Simulator:
     def step(self, actions) -> np.ndarray:
         """Command actions (N,) (Discrete(9), see chute_env.actuators) and advance one decision interval.
 
-        Drops already landed keep their state (a drop landing in this step stops at the touchdown instant, its PMAs at
-        the step's end, where a logger samples them). Returns the status array (0 flying, 1 landed).
+        Drops already landed keep their state. Returns the status array (0 flying, 1 landed).
         Raises SimulationError if a state turns non-finite or diverges.
         """
         actions = check_actions(actions, self.n)

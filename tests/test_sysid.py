@@ -112,39 +112,21 @@ def test_smoothing_splines_fitted_together_equal_those_fitted_one_by_one(monkeyp
     assert np.std(together[0](t) - np.sin(t / 7.0)) < 0.03  # smoothed, not interpolated: the noise is 0.05
 
 
-def _clean_excited_drop(tmp_path, seed):
-    """An excited drop without turbulence, logged by perfect sensors and sonde, loaded."""
+def test_replay_of_a_clean_drop_reproduces_it(tmp_path):
+    """No turbulence, perfect sensors and sonde: the replay from the logged state with the true parameters must
+    follow the drop (initial state, payload offset, command timing and riser model all consistent)."""
     sc = load_scenario("sysid", {"turbulence": {"severity": "none"}})
     perfect = SensorConfig(gps_horizontal_std_m=0, gps_vertical_std_m=0, gps_velocity_std_mps=0, attitude_std_rad=0,
                            attitude_bias_std_rad=0, rate_std_radps=0, rate_bias_std_radps=0, imu_time_offset_s=0,
                            riser_length_std=0, sonde_std_mps=0, sonde_bias_std_mps=0, sonde_spacing_m=20)
-    write_synthetic_drop(tmp_path / "d", sc, make_controller("excite"), "excite", seed, sensors=perfect)
-    return load_flight(tmp_path / "d")
-
-
-def test_replay_of_a_clean_drop_reproduces_it(tmp_path):
-    """No turbulence, perfect sensors and sonde: the replay from the logged state with the true parameters must
-    follow the drop (initial state, payload offset, command timing and riser model all consistent)."""
-    f = _clean_excited_drop(tmp_path, 5)
+    write_synthetic_drop(tmp_path / "d", sc, make_controller("excite"), "excite", 5, sensors=perfect)
+    f = load_flight(tmp_path / "d")
     o = replay([f], [(0, ((AERO, AERO.values({})),))])[0]
     n = o.n_flying
     assert n >= len(f.t) - 6  # lands within 3 s of the measured touchdown
     assert np.sqrt(np.mean((o.pos_u[:n] - f.pos_u[:n]) ** 2)) < 3.0
     assert np.degrees(np.sqrt(np.mean((o.euler[:n, 2] - f.euler[:n, 2]) ** 2))) < 1.0
     assert np.sqrt(np.mean((o.lbar[:n] - f.lbar[:n]) ** 2)) < 0.02
-
-
-def test_a_replay_landing_early_still_reports_the_risers_at_the_grid_time(tmp_path):
-    """The risers are a function of the commands and time alone: a replay that lands before the drop did (a drag
-    factor off by 10 %) must still give the measured risers at every grid sample, its touchdown sample included,
-    where the body stops at the touchdown instant but the PMAs run on to the sample's time (before the fix, 0.07
-    and 0.12 of relative length at seed 8, against exactly 0 elsewhere)."""
-    f = _clean_excited_drop(tmp_path, 8)
-    for k_cd0 in (0.9, 1.0):
-        o = replay([f], [(0, ((AERO, AERO.values({"k_cd0": k_cd0})),))])[0]
-        n = o.n_flying
-        assert n < len(f.t)  # landed early: the touchdown sample is a grid sample the drop flew through
-        assert np.max(np.abs(o.lbar[:n] - f.lbar[:n])) < 1e-3
 
 
 @pytest.mark.parametrize("offset", [0.12, -0.4])
