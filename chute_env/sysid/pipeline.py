@@ -311,7 +311,7 @@ def direct_channels(effect, ho: dict) -> list[str]:
     level) the fitted drag (d1 -0.057, d2 -0.128, truth -0.059, -0.185) lowered its summed cost by 9 % (its
     altitude cost, on 1.3 effective samples, fell ninefold) while it raised the cost of the high-passed descent
     rate, where the vented count's changes step the descent, by 34 %."""
-    present = [c for c in effect.signature if c in ho and not c.startswith("_")]
+    present = [c for c in effect.signature if c in ho]  # signatures name OUTPUT_CHANNELS only (register_effect)
     return present or [c for c in ho if not c.startswith("_")]
 
 
