@@ -178,7 +178,7 @@ class MPCControl(Controller):
             t = sim.t.reshape(n, m, k)
             cmd = np.where(t < hold - 1e-9, acts, 0).ravel()
             sim.step(cmd)
-        pos, _ = payload_state_u(sim.X, sim.z_payload)
+        pos, _ = payload_state_u(sim.X, sim.z_payload, sim.hinge_z)
         miss = np.linalg.norm(pos[:, :2].reshape(n, m, k, 2) - self._targets[:, None, None, :], axis=-1).mean(axis=1)
         cost = miss + self.actuation_cost_m * sim.actuations.reshape(n, m, k)[:, 0]
         return np.argmin(cost, axis=1)

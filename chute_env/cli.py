@@ -177,7 +177,8 @@ def _cmd_bench(args) -> int:
         print(f"single default drop: {res['single_drop_wall_s'] * 1e3:.1f} ms wall for "
               f"{res['single_drop_flight_s']:.0f} s of flight ({res['realtime_factor']:.0f}x real time)")
         print(f"batched: {res['batched_physics_steps_per_s'] / 1e6:.2f} M physics steps/s for "
-              f"{res['batch_size']} drops on {res['threads']} threads")
+              f"{res['batch_size']} drops on {res['threads']} threads "
+              f"({res['batched_swing_physics_steps_per_s'] / 1e6:.2f} M with the container swinging)")
         print(f"whole airdrop, ramp to touchdown from 1,500 m: G-12D {res['airdrop_g12d_pilot_chute_wall_s'] * 1e3:.1f}"
               f" ms (6-DoF descent), G-11A {res['airdrop_g11a_extraction_wall_s'] * 1e3:.1f} ms (point mass); "
               f"the opening alone {res['airdrop_opening_wall_s'] * 1e3:.1f} ms")

@@ -38,6 +38,11 @@ horizontal push away from itself, so two adjacent vented risers drive sqrt(2) ha
 ``ControlParams.drive_ratio``, the steady ratio of horizontal air-relative speed to descent rate (the force
 balances the horizontal component of the drag, C_D q S0 v_h / V).
 
+The container swing (effect ``payload_swing``, states ``swing`` of :data:`chute_env.kernel.STATE_FIELDS`): where it
+is switched on, the container is a body of its own on a two-axis hinge, and the system's equations become those of
+two bodies in 8 speeds (:func:`swing_solve`); the canopy side keeps every term above. Off, the swing states stay
+at rest and the closed-form 6x6 solve runs as before.
+
 Parameters reach the kernel packed in a float array, the environment per drop likewise; their named layouts are
 in :mod:`chute_env.kernel`, filled only by :func:`pack_system` and :func:`pack_env`.
 """
@@ -55,7 +60,7 @@ from chute_env.aerodynamics import cd_identified, cm_star, flow_angles, yaw_asym
 from chute_env.apparent_mass import apparent_mass_terms
 from chute_env.atmosphere import air_density
 from chute_env.jit_cache import drop_stale_kernel_cache
-from chute_env.kernel import ENV_SLICES, NE, NP, NX, SYSTEM_SLICES, EnvVector, SystemVector
+from chute_env.kernel import ENV_SLICES, NE, NP, NX, RIGID_NX, STATE_SLICES, SYSTEM_SLICES, EnvVector, SystemVector
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.params import SystemParams
 from chute_env.turbulence import dryden_step, dryden_step_path
@@ -70,10 +75,12 @@ G_EARTH = 9.80665
 
 drop_stale_kernel_cache(Path(__file__).resolve().parent)  # before any kernel is loaded from the disk cache
 
-# State x (13): p_u[0:3] (m, ENU, of O), q_nb[3:7] (w, x, y, z), v_b[7:10] (m/s), omega_b[10:13] (rad/s): the
-# layout of chute_env.kernel.STATE_FIELDS, written out here for the compiled code
-# Recorded per substep: state (13), relative riser lengths (4), wind at O incl. gust (3, ENU m/s)
-NREC = 20
+# State x (NX): p_u[0:3] (m, ENU, of O), q_nb[3:7] (w, x, y, z), v_b[7:10] (m/s), omega_b[10:13] (rad/s), then the
+# container swing [13:17] (angles, rates): the layout of chute_env.kernel.STATE_FIELDS, written out for compiled code
+# Recorded per substep: state (NX), relative riser lengths (4), wind at O incl. gust (3, ENU m/s)
+NREC = NX + 7
+X_SWING = STATE_SLICES["swing"].start
+SCRATCH_SHAPE = (17, 9)  # R_ub (3x3), then the swing's 8x9 linear system and partial velocities (swing_solve)
 
 # Offsets into the parameter and environment vectors, derived from their named layouts (chute_env.kernel); only
 # this module indexes them, every other one goes through kernel.SystemVector / kernel.EnvVector.
@@ -91,6 +98,9 @@ P_CN0, P_CDV1, P_CDV2 = (_S[f].start for f in ("cn0", "cd_vented1", "cd_vented2"
 P_BRA, P_BRF, P_BRP = (_S[f].start for f in ("breathing_amplitude", "breathing_frequency_hz", "breathing_phase_rad"))
 P_CNA, P_TRIM = _S["cn_alpha_per_rad"].start, _S["trim_rad"].start
 P_AIRACC, P_VINC = _S["air_acceleration_on"].start, _S["included_volume_m3"].start
+P_MPL, P_ZPL, P_IPL = (_S[f].start for f in ("payload_mass_kg", "payload_z_m", "payload_inertia_kg_m2"))
+P_SWING, P_ZHINGE, P_KSW, P_CSW = (_S[f].start for f in ("swing_on", "hinge_z_m", "swing_stiffness_nm_per_rad",
+                                                          "swing_damping_nms_per_rad"))
 E_ZGROUND, E_DT, E_ATM, E_SEVERITY = (_E[f].start for f in ("z_ground_msl", "temperature_offset_k", "atmosphere",
                                                              "turbulence_severity"))
 E_WZ0, E_WDZ, E_TSCALE, E_TMODEL = (_E[f].start for f in ("wind_z0_m", "wind_dz_m", "turbulence_scale",
@@ -129,6 +139,9 @@ def pack_system(params: SystemParams, *, gravity: bool = True, aerodynamics: boo
     v.aerodynamics_on = 1.0 if aerodynamics else 0.0
     v.air_acceleration_on = 1.0 if air_acceleration else 0.0
     v.included_volume_m3 = am["m_a"]  # m_a at rho = 1 kg/m^3 is the hemispheroid's volume (Eq. 14)
+    payload = mp.components[3]
+    v.payload_mass_kg, v.payload_z_m, v.payload_inertia_kg_m2 = payload.mass_kg, payload.z_m, payload.i_cc_centroid
+    v.hinge_z_m = payload.z_m
     if a.k_cd0 * a.cd0_bar - a.k_cda * a.cd0_bar * a.cd_alpha_drop <= 0.0:
         raise ValueError("aero: k_cd0, k_cda and cd_alpha_drop make C_D(90 deg) <= 0; Eq. 25 needs C_D > 0")
     return sp
@@ -190,9 +203,10 @@ def wind_u(x, gust_u, env, wtab, therm) -> tuple[float, float, float]:
 
 @njit(cache=True)
 def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, t, r, out) -> None:
-    """dx/dt of the 13-state model at time t (s) into ``out``; ``r`` is 3x3 scratch for R_ub. See the module
-    docstring. Long because it is the compiled equation of motion, every term in one allocation-free numba
-    function (the hot loop); its parts are tested one by one against the paper's equations."""
+    """dx/dt of the model at time t (s) into ``out`` (NX: the rigid body's 13 states, then the swing's); ``r`` is
+    scratch (:data:`SCRATCH_SHAPE`), R_ub in its first 3x3. See the module docstring. Long because it is the
+    compiled equation of motion, every term in one allocation-free numba function (the hot loop); its parts are
+    tested one by one against the paper's equations."""
     _r_ub(x[3:7], r)
     rho = air_density(x[2], env[E_DT], int(env[E_ATM]))
     # Air velocity at O (ENU) and the gradient J of its mean and thermal parts, from one table and thermal lookup
@@ -211,6 +225,15 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, t, r, out) -> None:
     a11, a33, a44 = rho * sp[P_A11], rho * sp[P_A33], rho * sp[P_A44]
     a15, a66 = rho * sp[P_A15], rho * sp[P_A66]
     ixx, iyy, izz = sp[P_IXX], sp[P_IYY], sp[P_IZZ]
+    izz_system = izz
+    swing = sp[P_SWING] != 0.0
+    if swing:  # the container is a body of its own (swing_solve): the terms below are the rest of the system's
+        mpl, zpl, ipl = sp[P_MPL], sp[P_ZPL], sp[P_IPL]
+        m -= mpl
+        k -= mpl * zpl
+        ixx -= ipl + mpl * zpl * zpl
+        iyy -= ipl + mpl * zpl * zpl
+        izz -= ipl
 
     # Momenta P = M11 v + M12 w and H = M21 v + M22 w, rigid body on nu, fluid on nu_r (Eq. 11 structure).
     prb0, prb1, prb2 = m * u + k * q, m * v - k * p, m * w
@@ -303,20 +326,25 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, t, r, out) -> None:
             m0 += -arm * sp[P_KCM] * cm_star(beta, sp[P_CMSLOPE])
             m1 += arm * sp[P_KCM] * cm_star(alpha, sp[P_CMSLOPE])
             m2 += yaw_asymmetry_moment(arm, lbar, sp[P_YAWPEAK], sp[P_CN0])
-        m2 += -yaw_damping_moment(izz + a66, rr, sp[P_YAWTAU])
+        m2 += -yaw_damping_moment(izz_system + a66, rr, sp[P_YAWTAU])
 
     # Solve (M_RB + A) nu_dot = tau: (u, q), (v, p) pairs, w and r decouple.
     mt, mt3 = m + a11, m + a33
     kt = k + a15
     ixt, iyt, izt = ixx + a44, iyy + a44, izz + a66
-    det_uq = mt * iyt - kt * kt
-    det_vp = mt * ixt - kt * kt
-    out[7] = (iyt * f0 - kt * m1) / det_uq
-    out[11] = (mt * m1 - kt * f0) / det_uq
-    out[8] = (ixt * f1 + kt * m0) / det_vp
-    out[10] = (mt * m0 + kt * f1) / det_vp
-    out[9] = f2 / mt3
-    out[12] = m2 / izt
+    if swing:
+        swing_solve(x, sp, mt, mt3, kt, ixt, iyt, izt, f0, f1, f2, m0, m1, m2, gb0, gb1, gb2, r, out)
+    else:
+        det_uq = mt * iyt - kt * kt
+        det_vp = mt * ixt - kt * kt
+        out[7] = (iyt * f0 - kt * m1) / det_uq
+        out[11] = (mt * m1 - kt * f0) / det_uq
+        out[8] = (ixt * f1 + kt * m0) / det_vp
+        out[10] = (mt * m0 + kt * f1) / det_vp
+        out[9] = f2 / mt3
+        out[12] = m2 / izt
+        for i in range(X_SWING, NX):
+            out[i] = 0.0
     # Kinematics: Eq. 9 with the quaternion (q_dot = 1/2 q (x) [0, omega_b]).
     for i in range(3):
         out[i] = r[i, 0] * u + r[i, 1] * v + r[i, 2] * w
@@ -327,34 +355,159 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, t, r, out) -> None:
     out[6] = 0.5 * (qw * rr + qx * q - qy * p)
 
 
+@njit(cache=True)
+def swing_solve(x, sp, mt, mt3, kt, ixt, iyt, izt, f0, f1, f2, m0, m1, m2, gb0, gb1, gb2, scratch, out) -> None:
+    """The accelerations of the system with its container swinging about a hinge, into ``out`` (nu_dot, swing);
+    ``scratch``: the kernel's (:data:`SCRATCH_SHAPE`), rows 3-16 used.
+
+    Kane's equations in the speeds z = [v_b, omega_b, theta_dot] (8): the rest of the system (canopy, lines, PMAs,
+    with the apparent masses; mass matrix from mt .. izt, applied forces f, m about O, all of it as in the rigid
+    model) plus the container, a solid cube (isotropic inertia I_p about its centroid, mass m_p) whose centroid
+    hangs r_p = [0, 0, z_h] + R_x(th1) R_y(th2) [0, 0, L] below O, L = z_payload - z_h. Its velocity is V_p z and
+    its angular velocity W_p z (V_p = [I, -[r_p]x, dr_p/dth], W_p = [0, I, E], E = [e_x, R_x(th1) e_y]), so
+
+        (M_c + m_p V_p^T V_p + I_p W_p^T W_p) z_dot = [f; m; 0] + m_p V_p^T (g_b - a_p0) - I_p W_p^T al_p0
+                                                       - [0; 0; k th + c th_dot]
+
+    a_p0 and al_p0 the container's accelerations at z_dot = 0 (the velocity-product terms), the hinge moment
+    -k th - c th_dot acting between the bodies. Its aerodynamics are left out, as in the rigid model (the paper's
+    assumption 4). With the hinge locked (th = th_dot = 0 for all time) this is the rigid model: m_p V_p^T V_p +
+    I_p W_p^T W_p is then the container's part of M_RB (tested: identical descent from rest, free fall keeps the
+    swing, energy and momentum conserved). Long because the 8x8 system is assembled and solved allocation-free
+    in the compiled hot loop."""
+    mpl, ipl, zh = sp[P_MPL], sp[P_IPL], sp[P_ZHINGE]
+    ln = sp[P_ZPL] - zh
+    th1, th2, w1, w2 = x[X_SWING], x[X_SWING + 1], x[X_SWING + 2], x[X_SWING + 3]
+    s1, c1, s2, c2 = math.sin(th1), math.cos(th1), math.sin(th2), math.cos(th2)
+    u, v, w, p, q, r = x[7], x[8], x[9], x[10], x[11], x[12]
+    # r_p, its partials by th1 (e_x x d) and th2, and the second-order part of its relative acceleration
+    rx, ry, rz = ln * s2, -ln * c2 * s1, zh + ln * c2 * c1
+    j1y, j1z = -ln * c2 * c1, -ln * c2 * s1  # its x part is 0
+    j2x, j2y, j2z = ln * c2, ln * s2 * s1, -ln * s2 * c1
+    vrx, vry, vrz = j2x * w2, j1y * w1 + j2y * w2, j1z * w1 + j2z * w2
+    ww11, ww12, ww22 = w1 * w1, 2.0 * w1 * w2, w2 * w2
+    relx = -ln * s2 * ww22
+    rely = ln * c2 * s1 * (ww11 + ww22) + ln * s2 * c1 * ww12
+    relz = -ln * c2 * c1 * (ww11 + ww22) + ln * s2 * s1 * ww12
+    # omega x r_p, then a_p0 = omega x v + omega x (omega x r_p) + 2 omega x v_rel + rel
+    ox, oy, oz = q * rz - r * ry, r * rx - p * rz, p * ry - q * rx
+    ax = (q * w - r * v) + (q * oz - r * oy) + 2.0 * (q * vrz - r * vry) + relx
+    ay = (r * u - p * w) + (r * ox - p * oz) + 2.0 * (r * vrx - p * vrz) + rely
+    az = (p * v - q * u) + (p * oy - q * ox) + 2.0 * (p * vry - q * vrx) + relz
+    # the container's angular velocity relative to {b} is E th_dot = [w1, c1 w2, s1 w2]; al_p0 = E_dot th_dot +
+    # omega x E th_dot (isotropic inertia: no gyroscopic moment)
+    ex, ey, ez = w1, c1 * w2, s1 * w2
+    bx = q * ez - r * ey
+    by = -s1 * w1 * w2 + r * ex - p * ez
+    bz = c1 * w1 * w2 + p * ey - q * ex
+    a, vp, wp = scratch[3:11], scratch[11:14, :8], scratch[14:17, :8]
+    vp[:, :] = 0.0
+    wp[:, :] = 0.0
+    for i in range(3):
+        vp[i, i] = 1.0
+        wp[i, 3 + i] = 1.0
+    vp[0, 4], vp[0, 5], vp[1, 3], vp[1, 5], vp[2, 3], vp[2, 4] = rz, -ry, -rz, rx, ry, -rx
+    vp[1, 6], vp[2, 6], vp[0, 7], vp[1, 7], vp[2, 7] = j1y, j1z, j2x, j2y, j2z
+    wp[0, 6], wp[1, 7], wp[2, 7] = 1.0, c1, s1
+    fpx, fpy, fpz = mpl * (gb0 - ax), mpl * (gb1 - ay), mpl * (gb2 - az)
+    for i in range(8):
+        for j in range(8):
+            a[i, j] = (mpl * (vp[0, i] * vp[0, j] + vp[1, i] * vp[1, j] + vp[2, i] * vp[2, j])
+                       + ipl * (wp[0, i] * wp[0, j] + wp[1, i] * wp[1, j] + wp[2, i] * wp[2, j]))
+        a[i, 8] = (vp[0, i] * fpx + vp[1, i] * fpy + vp[2, i] * fpz
+                   - ipl * (wp[0, i] * bx + wp[1, i] * by + wp[2, i] * bz))
+    # the rest of the system: its M_RB + A (the closed-form solve's blocks) and its applied forces
+    diag, tau = (mt, mt, mt3, ixt, iyt, izt), (f0, f1, f2, m0, m1, m2)
+    for i in range(6):
+        a[i, i] += diag[i]
+        a[i, 8] += tau[i]
+    a[0, 4] += kt
+    a[4, 0] += kt
+    a[1, 3] -= kt
+    a[3, 1] -= kt
+    a[6, 8] -= sp[P_KSW] * th1 + sp[P_CSW] * w1
+    a[7, 8] -= sp[P_KSW] * th2 + sp[P_CSW] * w2
+    # Gaussian elimination without pivoting: the matrix is symmetric positive definite (a mass matrix)
+    for col in range(8):
+        piv = a[col, col]
+        for row in range(col + 1, 8):
+            fac = a[row, col] / piv
+            if fac != 0.0:
+                for j in range(col, 9):
+                    a[row, j] -= fac * a[col, j]
+    for row in range(7, -1, -1):
+        acc = a[row, 8]
+        for j in range(row + 1, 8):
+            acc -= a[row, j] * a[j, 8]
+        a[row, 8] = acc / a[row, row]
+    for i in range(6):
+        out[7 + i] = a[i, 8]
+    out[X_SWING], out[X_SWING + 1] = w1, w2
+    out[X_SWING + 2], out[X_SWING + 3] = a[6, 8], a[7, 8]
+
+
+SWING_STEP_MAX = 0.75  # rad: omega_c h of the coupled swing mode; RK4 damps it by (omega_c h)^6 / 144 a step, 0.12 %
+
+
+def swing_mode_rate(sp) -> float:
+    """Angular frequency (rad/s) of the fast mode the container's swing couples into, 0 where it does not swing.
+
+    The rest of the system is light beside the container (71 kg and its apparent masses against 990 kg), so it
+    gives way and the container rocks about nearly its own centroid: omega_c^2 = (k + m_p g L) / I_p =
+    omega^2 (1 + m_p L^2 / I_p), omega the swing frequency with the canopy held still. Against the kernel's
+    linearized modes in steady descent (hinges 0.1-2 m, 0.5-1.5 Hz) it is within -1 % and +7 % (tested)."""
+    v = SystemVector(sp)
+    if v.swing_on == 0.0:
+        return 0.0
+    ln = v.payload_z_m - v.hinge_z_m
+    return math.sqrt((v.swing_stiffness_nm_per_rad + v.payload_mass_kg * v.gravity_mps2 * ln) / v.payload_inertia_kg_m2)
+
+
 def derivative(x, sp, env, wtab, lbar=None, gust_u=None, therm=None, t: float = 0.0) -> np.ndarray:
-    """Python entry to :func:`state_derivative`: dx/dt (13,) for a state x (13,) (tests, identification)."""
+    """Python entry to :func:`state_derivative`: dx/dt (NX,) for a state x (NX,) (tests, identification); for a
+    rigid state (13,) of a rigid system, dx/dt (13,)."""
     out = np.empty(NX)
     lbar = np.zeros(4) if lbar is None else np.asarray(lbar, dtype=float)
     gust_u = np.zeros(3) if gust_u is None else np.asarray(gust_u, dtype=float)
     therm = np.zeros((0, 4)) if therm is None else np.asarray(therm, dtype=float)
-    state_derivative(np.asarray(x, dtype=float), lbar, gust_u, sp, env, wtab, therm, t, np.empty((3, 3)), out)
-    return out
+    rigid = np.shape(x)[-1] == RIGID_NX
+    if rigid and sp[P_SWING] != 0.0:
+        raise ValueError(f"derivative: a rigid state ({RIGID_NX},) for a system whose container swings; give all {NX}")
+    state_derivative(full_state(x), lbar, gust_u, sp, env, wtab, therm, t, np.empty(SCRATCH_SHAPE), out)
+    return out[:RIGID_NX] if rigid else out
+
+
+def full_state(x) -> np.ndarray:
+    """The kernel's state (..., NX) from a rigid one (..., 13), the swing at rest; a full one comes back as floats."""
+    x = np.asarray(x, dtype=float)
+    if x.shape[-1] == NX:
+        return x
+    if x.shape[-1] != RIGID_NX:
+        raise ValueError(f"state of shape {x.shape}: expected (..., {RIGID_NX}) or (..., {NX})")
+    return np.concatenate([x, np.zeros(x.shape[:-1] + (NX - RIGID_NX,))], axis=-1)
 
 
 @njit(cache=True)
 def rk4_step(x, l0, l1, l2, gust_u, sp, env, wtab, therm, t, h, work, r) -> None:
     """One classical RK4 step of size h (s) from time t in place; riser lengths l0, l1, l2 at t, t + h/2, t + h.
 
-    work: scratch (5, 13). The gust is held over the step. The quaternion is renormalised after the step.
+    work: scratch (5, NX). The gust is held over the step. The quaternion is renormalised after the step.
     """
     k1, k2, k3, k4, xt = work[0], work[1], work[2], work[3], work[4]
+    n = NX if sp[P_SWING] != 0.0 else RIGID_NX  # the swing states of a rigid system stay at rest
+    for i in range(n, NX):
+        xt[i] = x[i]
     state_derivative(x, l0, gust_u, sp, env, wtab, therm, t, r, k1)
-    for i in range(NX):
+    for i in range(n):
         xt[i] = x[i] + 0.5 * h * k1[i]
     state_derivative(xt, l1, gust_u, sp, env, wtab, therm, t + 0.5 * h, r, k2)
-    for i in range(NX):
+    for i in range(n):
         xt[i] = x[i] + 0.5 * h * k2[i]
     state_derivative(xt, l1, gust_u, sp, env, wtab, therm, t + 0.5 * h, r, k3)
-    for i in range(NX):
+    for i in range(n):
         xt[i] = x[i] + h * k3[i]
     state_derivative(xt, l2, gust_u, sp, env, wtab, therm, t + h, r, k4)
-    for i in range(NX):
+    for i in range(n):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     n = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
     for i in range(3, 7):
@@ -362,10 +515,20 @@ def rk4_step(x, l0, l1, l2, gust_u, sp, env, wtab, therm, t, h, work, r) -> None
 
 
 @njit(cache=True, inline="always")
-def payload_bottom_height(x, zbot: float, z_ground: float) -> float:
-    """Height (m) of the container's lowest point above the ground: z_u + R_ub[2, 2] z_bot - z_ground."""
-    r22 = -(1.0 - 2.0 * (x[4] * x[4] + x[5] * x[5]) / (x[3] ** 2 + x[4] ** 2 + x[5] ** 2 + x[6] ** 2))
-    return x[2] + r22 * zbot - z_ground
+def payload_bottom_height(x, sp, z_ground: float) -> float:
+    """Height (m) of the centre of the container's bottom face above the ground: z_u + R_ub[2, :] b, with b =
+    [0, 0, z_bot] in {b}, or, swinging, swung about the hinge as the container's centroid is (swing_solve)."""
+    n2 = x[3] ** 2 + x[4] ** 2 + x[5] ** 2 + x[6] ** 2
+    r22 = -(1.0 - 2.0 * (x[4] * x[4] + x[5] * x[5]) / n2)
+    zbot = sp[P_ZBOT]
+    if sp[P_SWING] == 0.0:
+        return x[2] + r22 * zbot - z_ground
+    r20, r21 = -2.0 * (x[4] * x[6] - x[3] * x[5]) / n2, -2.0 * (x[5] * x[6] + x[3] * x[4]) / n2
+    zh = sp[P_ZHINGE]
+    lb = zbot - zh
+    th1, th2 = x[X_SWING], x[X_SWING + 1]
+    bx, by, bz = lb * math.sin(th2), -lb * math.cos(th2) * math.sin(th1), zh + lb * math.cos(th2) * math.cos(th1)
+    return x[2] + r20 * bx + r21 * by + r22 * bz - z_ground
 
 
 @njit(cache=True)
@@ -375,7 +538,7 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h
     x = X[i]
     sp, env, wtab, therm = SP[i], ENV[i], WTAB[i], THERM[i]
     work = np.empty((5, NX))
-    r = np.empty((3, 3))
+    r = np.empty(SCRATCH_SHAPE)
     x_prev = np.empty(NX)
     gust = np.zeros(3)
     v_rel = np.empty(3)
@@ -410,7 +573,7 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h
             P[i, kk] = pressure_after(pk, target[i, kk], h, tau_k)
             l2[kk] = relative_length(P[i, kk])
         x_prev[:] = x
-        hb0 = payload_bottom_height(x, sp[P_ZBOT], env[E_ZGROUND])
+        hb0 = payload_bottom_height(x, sp, env[E_ZGROUND])
         rk4_step(x, l0, l1, l2, gust, sp, env, wtab, therm, t[i], h, work, r)
         finite = True
         for j in range(NX):
@@ -423,7 +586,7 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h
                 or x[10] ** 2 + x[11] ** 2 + x[12] ** 2 > MAX_RATE**2):
             status[i] = DIVERGED
             return
-        hb1 = payload_bottom_height(x, sp[P_ZBOT], env[E_ZGROUND])
+        hb1 = payload_bottom_height(x, sp, env[E_ZGROUND])
         landed = hb1 <= 0.0
         dt_step = h
         if landed:

@@ -10,8 +10,10 @@ changes a drop through three hooks: :meth:`Effect.modify_setup` (the drop's envi
 holding the effect knobs of :data:`chute_env.kernel.SYSTEM_FIELDS`) and :meth:`Effect.modify_sensors` (what
 ``synth-drop`` measures: the sensors' rates, noise, biases, clock offsets, latency and scale, a
 :class:`chute_env.synth.SensorConfig`; the log's meta.json keeps the declared data sheet, truth.json the sensors
-as flown). ``synth-drop --effect NAME:param=value,...`` uses the same names. An effect cannot add states to the
-compiled model yet (a payload swing degree of freedom would need a kernel interface of its own).
+as flown). ``synth-drop --effect NAME:param=value,...`` uses the same names. An effect adds states by switching on
+states the kernel declares by name (:data:`chute_env.kernel.STATE_FIELDS`, at rest unless switched on): the
+container swing of :class:`PayloadSwing` sets ``swing_on`` and its hinge's knobs, and the kernel then integrates
+the two-body equations (:func:`chute_env.dynamics.swing_solve`).
 
 Add your own without editing the package: subclass :class:`Effect`, decorate it with :func:`register_effect` in
 your module, and pass the module's import path or file (``--effect-module mypkg.myeffects`` or
@@ -287,3 +289,42 @@ class PendulumInstability(Effect):
 
     def modify_params(self, sp, v):
         sp.cn_alpha_per_rad, sp.trim_rad = v["cn_alpha_per_rad"], math.radians(v["trim_deg"])
+
+
+@register_effect
+class PayloadSwing(Effect):
+    """The container swinging about a hinge of its own: the effect that adds states (kernel ``swing``).
+
+    The paper's system is one rigid body (its assumption 1); a container on spread risers also rocks against the
+    canopy. Here it hangs from a two-axis hinge a height ``hinge_above_m`` above its centroid, on the axis, with a
+    restoring spring and a damper (the spread risers' stiffness, their friction), and the equations of motion
+    become those of two bodies (:func:`chute_env.dynamics.swing_solve`). The hinge and its spring are this
+    project's documented choice, not a paper's: no source of the four gives the G-12/A-22 riser stiffness. They are
+    set by the swing's natural frequency with the canopy held still, ``frequency_hz`` (gravity included:
+    I_h w^2 = k + m_p g L, I_h = m_p L^2 + I_p), and its damping ratio (c = 2 zeta I_h w). The IMU and GPS ride
+    on the container, so ``synth-drop`` measures its attitude and rates, not the canopy's."""
+
+    name = "payload_swing"
+    description = ("the container swings about a hinge above it against a spring and damper (two bodies instead "
+                   "of one; adds the kernel's swing states)")
+    # With the canopy free the swing couples into a faster mode, the container rocking about nearly its own centroid
+    # (1.8 Hz at the defaults; chute_env.dynamics.swing_mode_rate); the simulator refuses a drop whose mode its RK4
+    # step cannot follow.
+    params = {"frequency_hz": Param(0.8, (0.05, 2.0), "Hz", "swing frequency with the canopy held still"),
+              "damping_ratio": Param(0.1, (0.0, 1.0), "-"),
+              "hinge_above_m": Param(1.0, (0.1, 3.0), "m", "hinge height above the container's centroid")}
+
+    def modify_params(self, sp, v):
+        ln, mpl = v["hinge_above_m"], float(sp.payload_mass_kg)
+        i_h = mpl * ln * ln + float(sp.payload_inertia_kg_m2)
+        omega = 2.0 * math.pi * v["frequency_hz"]
+        k = i_h * omega * omega - mpl * float(sp.gravity_mps2) * ln
+        if k < 0.0:
+            f_min = math.sqrt(mpl * float(sp.gravity_mps2) * ln / i_h) / (2.0 * math.pi)
+            raise ValueError(f"effect 'payload_swing': frequency_hz = {v['frequency_hz']:g} is below {f_min:.3g} Hz, "
+                             f"the container's own pendulum frequency about a hinge {ln:g} m above it (the spring "
+                             f"would push); allowed [{f_min:.3g}, {self.params['frequency_hz'].bounds[1]:g}] Hz")
+        sp.swing_on = 1.0
+        sp.hinge_z_m = float(sp.payload_z_m) - ln
+        sp.swing_stiffness_nm_per_rad = k
+        sp.swing_damping_nms_per_rad = 2.0 * v["damping_ratio"] * i_h * omega

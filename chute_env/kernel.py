@@ -6,6 +6,9 @@ it, and every other module reads and writes the vectors through a named view (:c
 :class:`EnvVector`, :class:`StateVector`) -- never by index. A new body (a cluster canopy) or phase (inflation)
 declares its own field tuple and view here in the same way. Adding a parameter is one line in
 :data:`SYSTEM_FIELDS` (plus the kernel code that uses it, and its value in :func:`chute_env.dynamics.pack_system`).
+Adding a state is one line in :data:`STATE_FIELDS`, its derivative in the kernel and a knob that switches it on;
+it stays at rest (zero) otherwise, so a rigid system's first :data:`RIGID_NX` states are the model as before. The
+container swing (:class:`chute_env.effects.PayloadSwing`) is the first such state.
 
 A view works on one drop's vector ``(NP,)`` or a batch ``(N, NP)``: ``SystemVector(sim.SP).k_cd0`` is the (N,)
 column, ``SystemVector(sim.SP[i]).k_cd0 *= 1.1`` changes drop i; a field of size 4 is a writable view.
@@ -59,6 +62,14 @@ SYSTEM_FIELDS: tuple[tuple[str, int, str], ...] = (
     ("breathing_phase_rad", 1, "drag-area oscillation phase (rad)"),
     ("cn_alpha_per_rad", 1, "Orion-style normal-force slope C_Na of Eq. 6 (0 = off, 1/rad)"),
     ("trim_rad", 1, "Orion-style trim angle a0 (rad)"),
+    # The container as a body of its own (effect payload_swing): its share of the totals above, and its hinge.
+    ("payload_mass_kg", 1, "container mass, part of mass_kg (Table A2)"),
+    ("payload_z_m", 1, "container centroid below O with the swing at rest (m, Table 1)"),
+    ("payload_inertia_kg_m2", 1, "container inertia about its centroid, a solid cube's a^2 m / 6 (kg m^2)"),
+    ("swing_on", 1, "1 with the container swinging about its hinge (the swing states), 0 rigid (0)"),
+    ("hinge_z_m", 1, "swing hinge below O (m)"),
+    ("swing_stiffness_nm_per_rad", 1, "restoring moment of the hinge per radian (N m/rad)"),
+    ("swing_damping_nms_per_rad", 1, "damping moment of the hinge per rad/s (N m s/rad)"),
 )
 
 ENV_FIELDS: tuple[tuple[str, int, str], ...] = (
@@ -78,7 +89,10 @@ STATE_FIELDS: tuple[tuple[str, int, str], ...] = (
     ("q_nb", 4, "attitude quaternion of {b} in NED (w, x, y, z)"),
     ("v_b", 3, "velocity of O in {b} (m/s)"),
     ("omega_b", 3, "angular velocity in {b} (rad/s)"),
+    # Effect states: at rest (zero) unless an effect switches their dynamics on.
+    ("swing", 4, "container swing about its hinge: angles about x_b then the swung y_b (rad), their rates (rad/s)"),
 )
+RIGID_NX = 13  # p_u, q_nb, v_b, omega_b: the one-body state a rigid system needs
 
 
 def offsets(fields: tuple[tuple[str, int, str], ...]) -> dict[str, slice]:
@@ -158,7 +172,7 @@ class EnvVector(PackedView):
 
 
 class StateVector(PackedView):
-    """The 13-element rigid-body state by name (:data:`STATE_FIELDS`): ``StateVector(sim.X).q_nb`` is (N, 4)."""
+    """The kernel's state by name (:data:`STATE_FIELDS`): ``StateVector(sim.X).q_nb`` is (N, 4)."""
 
     __slots__ = ()
     SLICES = STATE_SLICES

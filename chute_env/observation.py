@@ -108,7 +108,7 @@ def observe(sim, forecasts: ForecastTables, target_xy: np.ndarray, payload=None,
     """Noise-free observation rows (N, N_OBS) float64 for all drops of a Simulator (``payload``: the
     container's (position, velocity), ``forecast_rows``: forecasts.lookup at its height, if already computed)."""
     obs = np.empty((sim.n, N_OBS))
-    pos, vel = payload_state_u(sim.X, sim.z_payload) if payload is None else payload
+    pos, vel = payload_state_u(sim.X, sim.z_payload, sim.hinge_z) if payload is None else payload
     obs[:, 0:2] = pos[:, :2] - target_xy
     obs[:, 2] = pos[:, 2] - sim.ENV[:, _ZG]
     obs[:, 3:6] = vel

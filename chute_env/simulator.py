@@ -18,14 +18,14 @@ from chute_env import dynamics as dyn
 from chute_env.actuators import ACTION_PRESSURE, check_actions, relative_length
 from chute_env.atmosphere import ATMOSPHERE_MODELS, H_MAX, H_MIN, air_density
 from chute_env.frames import euler_to_quat, quat_to_euler, r_ub_batch
-from chute_env.kernel import STATE_SLICES, EnvVector, StateVector, SystemVector
+from chute_env.kernel import STATE_SLICES, EnvVector, SystemVector
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.params import SystemParams
 from chute_env.turbulence import N_TURB_NOISE, N_TURB_STATE, SEVERITY, TURBULENCE_MODELS, stationary_state
 from chute_env.wind import WindProfile
 
 PARALLEL_MIN_DROPS = 64
-_P, _Q, _V, _OMEGA = (STATE_SLICES[f] for f in ("p_u", "q_nb", "v_b", "omega_b"))
+_P, _Q, _V, _OMEGA, _SWING = (STATE_SLICES[f] for f in ("p_u", "q_nb", "v_b", "omega_b", "swing"))
 
 
 class SimulationError(RuntimeError):
@@ -105,7 +105,7 @@ def steady_descent_rate(system: SystemParams, rho: float) -> float:
 
 
 def initial_state(setup: DropSetup) -> np.ndarray:
-    """The 13-state x at release for a setup."""
+    """The state x (NX) at release for a setup, the container's swing at rest."""
     q = euler_to_quat(setup.roll_rad, setup.pitch_rad, setup.heading_rad)
     r_ub = r_ub_batch(q[None])[0]
     if setup.velocity_u is None:
@@ -114,18 +114,44 @@ def initial_state(setup: DropSetup) -> np.ndarray:
     else:
         v_u = np.asarray(setup.velocity_u, dtype=float)
     omega = np.zeros(3) if setup.omega_b is None else np.asarray(setup.omega_b, dtype=float)
-    return np.concatenate([setup.release_u, q, r_ub.T @ v_u, omega])
+    return dyn.full_state(np.concatenate([setup.release_u, q, r_ub.T @ v_u, omega]))
 
 
-def payload_state_u(x: np.ndarray, z_payload: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Container centroid position (m) and velocity (m/s), ENU, for states x (M, 13) and centroid z_b (M,)."""
+def payload_state_u(x: np.ndarray, z_payload: np.ndarray, hinge_z: np.ndarray | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Container centroid position (m) and velocity (m/s), ENU, for states x (M, NX) and centroid z_b (M,) at
+    rest; ``hinge_z`` (M,): the swing hinge's z_b, where the container swings (dynamics.swing_solve), else rigid."""
     omega = x[:, _OMEGA]  # per-step hot path: the layout's slices, not a view object
     r = r_ub_batch(x[:, _Q])
-    pos = x[:, _P] + r[:, :, 2] * z_payload[:, None]
-    vel_b = x[:, _V].copy()
-    vel_b[:, 0] += omega[:, 1] * z_payload  # omega x [0, 0, z] = [q z, -p z, 0]
-    vel_b[:, 1] -= omega[:, 0] * z_payload
-    return pos, np.einsum("nij,nj->ni", r, vel_b)
+    swing = x[:, _SWING]
+    if hinge_z is None or not swing.any():
+        pos = x[:, _P] + r[:, :, 2] * z_payload[:, None]
+        vel_b = x[:, _V].copy()
+        vel_b[:, 0] += omega[:, 1] * z_payload  # omega x [0, 0, z] = [q z, -p z, 0]
+        vel_b[:, 1] -= omega[:, 0] * z_payload
+        return pos, np.einsum("nij,nj->ni", r, vel_b)
+    th1, th2, w1, w2 = swing.T
+    ln = z_payload - hinge_z
+    s1, c1, s2, c2 = np.sin(th1), np.cos(th1), np.sin(th2), np.cos(th2)
+    arm = np.column_stack([ln * s2, -ln * c2 * s1, hinge_z + ln * c2 * c1])
+    rel = np.column_stack([ln * c2 * w2, -ln * (c2 * c1 * w1 - s2 * s1 * w2), -ln * (c2 * s1 * w1 + s2 * c1 * w2)])
+    vel_b = x[:, _V] + np.cross(omega, arm) + rel
+    return x[:, _P] + np.einsum("nij,nj->ni", r, arm), np.einsum("nij,nj->ni", r, vel_b)
+
+
+def container_attitude(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The container's attitude q_np (M, 4) and body rates (M, 3, rad/s, in its own axes) for states x (M, NX):
+    {b}'s, turned by the swing R_x(th1) R_y(th2) and its rate E th_dot (dynamics.swing_solve); {b}'s when rigid."""
+    swing = x[:, _SWING]
+    if not swing.any():
+        return x[:, _Q], x[:, _OMEGA]
+    from scipy.spatial.transform import Rotation
+
+    r_bp = Rotation.from_euler("XY", swing[:, :2])
+    q = (Rotation.from_quat(x[:, _Q][:, [1, 2, 3, 0]]) * r_bp).as_quat()[:, [3, 0, 1, 2]]
+    th1, w1, w2 = swing[:, 0], swing[:, 2], swing[:, 3]
+    rel = np.column_stack([w1, np.cos(th1) * w2, np.sin(th1) * w2])
+    return q, r_bp.inv().apply(x[:, _OMEGA] + rel)
 
 
 def _wind_span(setup: DropSetup) -> tuple[float, float]:
@@ -223,6 +249,7 @@ class Simulator:
             self.SP[i], self.z_payload[i] = self._packed[key]
             for effect, values in s.effects:
                 effect.modify_params(SystemVector(self.SP[i]), values)
+            self._check_swing_step(i)
             need = wind_table_size(s)
             if need > self.WTAB.shape[1]:
                 self.WTAB = np.concatenate([self.WTAB, np.zeros((self.n, need - self.WTAB.shape[1], 2))], axis=1)
@@ -246,24 +273,32 @@ class Simulator:
             if self.record:
                 self.history[i].append(self._record_row(i, s.t0_s, self.X[i], np.zeros(4), self._wind_at(i)))
 
+    def _check_swing_step(self, i: int) -> None:
+        w_c = dyn.swing_mode_rate(self.SP[i])
+        if w_c * self.physics_dt > dyn.SWING_STEP_MAX:
+            raise ValueError(f"drop {i}: effect payload_swing: the swing couples into a {w_c / (2 * math.pi):.3g} Hz "
+                             f"mode, faster than physics_dt = {self.physics_dt:g} s follows; allowed physics_dt <= "
+                             f"{dyn.SWING_STEP_MAX / w_c:.3g} s, or a lower frequency_hz or hinge_above_m")
+
     def restart_drops(self, indices, x: np.ndarray, pressure: np.ndarray, *, t_s: float = 0.0,
                       actions=None) -> None:
-        """Continue the drops at ``indices`` (same setups) from states x (k, 13) [p_u, q_nb, v_b, omega_b] and
+        """Continue the drops at ``indices`` (same setups) from states x (k, NX), or rigid ones (k, 13) [p_u, q_nb,
+        v_b, omega_b] with the swing at rest, and
         riser pressures (k, 4), flying, with the clock at ``t_s`` and no actuations counted; ``actions``: the
         commands held so far (k,), default neutral. What a planner's rollout or a replay from a measured state
         needs; the turbulence state and generator go on as they were."""
         idx = np.asarray(list(indices), dtype=np.int64)
-        self.X[idx] = np.asarray(x, dtype=float).reshape(len(idx), dyn.NX)
+        self.X[idx] = dyn.full_state(np.asarray(x, dtype=float).reshape(len(idx), -1))
         self.P[idx] = np.asarray(pressure, dtype=float).reshape(len(idx), 4)
         self.status[idx], self.t[idx], self.actuations[idx] = dyn.FLYING, t_s, 0
         self.actions[idx] = 0 if actions is None else check_actions(actions, len(idx))
 
     def stop_drops(self, mask: np.ndarray, x: np.ndarray | None = None) -> None:
-        """End the drops where ``mask`` is True (status landed), optionally at states x (N, 13) for those drops:
+        """End the drops where ``mask`` is True (status landed), optionally at states x (N, NX) for those drops:
         a replay keeps a diverged drop at its last good state while the others fly on."""
         mask = np.asarray(mask, dtype=bool)
         if x is not None:
-            self.X[mask] = np.asarray(x)[mask]
+            self.X[mask] = dyn.full_state(x)[mask]
         self.status[mask] = dyn.LANDED
 
     def offset_mean_wind(self, offset_xy: np.ndarray) -> None:
@@ -351,10 +386,15 @@ class Simulator:
         return self.status.copy()
 
     # -- outputs -----------------------------------------------------------------------------------------
+    @property
+    def hinge_z(self) -> np.ndarray:
+        """(N,) z_b of each drop's swing hinge (m; the container's centroid where it does not swing)."""
+        return SystemVector(self.SP).hinge_z_m
+
     def payload_position_velocity_u(self, x: np.ndarray, i: int):
-        """Container centroid position (m) and velocity (m/s) in ENU for states x (M, 13) of drop i."""
+        """Container centroid position (m) and velocity (m/s) in ENU for states x (M, NX) of drop i."""
         x = np.atleast_2d(x)
-        return payload_state_u(x, np.full(len(x), self.z_payload[i]))
+        return payload_state_u(x, np.full(len(x), self.z_payload[i]), np.full(len(x), self.hinge_z[i]))
 
     def summary(self, i: int = 0, target_xy=(0.0, 0.0)) -> dict:
         """Touchdown summary of drop i: miss distance, flight time, touchdown velocity (payload, ENU)."""
@@ -383,16 +423,19 @@ class Simulator:
         if not self.record:
             raise RuntimeError("trajectory: this Simulator was created with record=False")
         h = np.array(self.history[i])
-        x = h[:, 1:14]
+        nx = dyn.NX
+        x = h[:, 1:1 + nx]
         pos, vel = self.payload_position_velocity_u(x, i)
-        eul = quat_to_euler(StateVector(x).q_nb)
+        q_np, rates = container_attitude(x)  # the IMU rides on the container
+        eul = quat_to_euler(q_np)
         out = {"t": h[:, 0], "x": pos[:, 0], "y": pos[:, 1], "z": pos[:, 2],
                "vx": vel[:, 0], "vy": vel[:, 1], "vz": vel[:, 2],
                "roll": eul[:, 0], "pitch": eul[:, 1], "yaw": eul[:, 2],
-               "p": x[:, 10], "q": x[:, 11], "r": x[:, 12]}
+               "p": rates[:, 0], "q": rates[:, 1], "r": rates[:, 2]}
         for k in range(4):
-            out[f"l{k + 1}"] = h[:, 14 + k]
-        out["action"] = h[:, 21].astype(int)
-        out["wx"], out["wy"], out["wz"] = h[:, 18], h[:, 19], h[:, 20]  # true wind at O incl. gusts (drop-log names)
+            out[f"l{k + 1}"] = h[:, 1 + nx + k]
+        out["action"] = h[:, 1 + dyn.NREC].astype(int)
+        # true wind at O incl. gusts (drop-log names)
+        out["wx"], out["wy"], out["wz"] = h[:, 5 + nx], h[:, 6 + nx], h[:, 7 + nx]
         out["state"] = x
         return out

@@ -1,17 +1,19 @@
-"""Speed of the simulator: one whole default drop, physics steps per second for a batch, and one whole airdrop
-from the aircraft ramp to touchdown.
+"""Speed of the simulator: one whole default drop, physics steps per second for a batch (rigid, and with the
+container swinging), and one whole airdrop from the aircraft ramp to touchdown.
 
 A benchmark measures; it asserts nothing. ``chute bench --json`` prints the figures.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numba
 import numpy as np
 
 from chute_env.agents import make_controller
+from chute_env.effects import EFFECTS
 from chute_env.episodes import build_setup
 from chute_env.rollout import run_scenario
 from chute_env.scenario import load_scenario
@@ -91,10 +93,12 @@ def time_clusters(repeats: int = 3) -> dict:
     return out
 
 
-def time_batch(batch_size: int, seconds: float, repeats: int = 3) -> float:
-    """Physics (RK4) steps per second for batch_size default drops over ``seconds`` of flight, actions varying."""
+def time_batch(batch_size: int, seconds: float, repeats: int = 3, effects: tuple = ()) -> float:
+    """Physics (RK4) steps per second for batch_size default drops over ``seconds`` of flight, actions varying;
+    ``effects`` ((Effect, values), ...) flown by every drop."""
     scenario = load_scenario("default")
-    setups = [build_setup(scenario, np.random.default_rng(i)) for i in range(batch_size)]
+    setups = [dataclasses.replace(build_setup(scenario, np.random.default_rng(i)), effects=tuple(effects))
+              for i in range(batch_size)]
     best = np.inf
     nsteps = 0
     for rep in range(repeats + 1):
@@ -128,12 +132,16 @@ def run_bench(batch_size: int = 1024, batch_seconds: float = 20.0, repeats: int 
     wall, flight = time_single_drop(repeats)
     say(f"timing {batch_size} drops for {batch_seconds:g} s of flight ({repeats} repeats after a warm-up) ...")
     steps = time_batch(batch_size, batch_seconds, repeats)
+    say("timing the same with the container swinging (effect payload_swing, two bodies) ...")
+    swing = EFFECTS["payload_swing"]
+    steps_swing = time_batch(batch_size, batch_seconds, repeats, ((swing, swing.values({})),))
     say(f"timing whole airdrops from the ramp ({repeats} repeats after a warm-up) ...")
     return {
         "single_drop_wall_s": wall,
         "single_drop_flight_s": flight,
         "realtime_factor": flight / wall,
         "batched_physics_steps_per_s": steps,
+        "batched_swing_physics_steps_per_s": steps_swing,
         "batch_size": batch_size,
         "threads": numba.get_num_threads(),
         **time_airdrop(repeats),

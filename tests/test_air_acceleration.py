@@ -76,11 +76,11 @@ def test_kernel_matches_independent_integration(system, thermals):
     with_acc = calm_setup(system, **common)
     without = calm_setup(system, air_acceleration=False, **common)
     sim = fly([with_acc, without], until=60.0)
-    sol = solve_ivp(_reference_rhs(system, with_acc), (0, 60), initial_state(with_acc), method="DOP853",
+    sol = solve_ivp(_reference_rhs(system, with_acc), (0, 60), initial_state(with_acc)[:13], method="DOP853",
                     rtol=1e-11, atol=1e-11)
     assert sol.success
     assert np.linalg.norm(sim.X[0, :3] - sol.y[:3, -1]) < 0.01
-    assert np.allclose(sim.X[0, 7:], sol.y[7:, -1], atol=1e-5)
+    assert np.allclose(sim.X[0, 7:13], sol.y[7:, -1], atol=1e-5)
     assert np.linalg.norm(sim.X[0, :3] - sim.X[1, :3]) > 2.0
 
 

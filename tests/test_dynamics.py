@@ -36,7 +36,7 @@ def test_kernel_equals_reference_solution(system, rng):
     m = rigid_body_matrix(mp) + apparent_mass_matrix(apparent_mass_terms(system.geometry, system.apparent, rho=RHO0))
     for _ in range(20):
         x = _random_state(rng)
-        nu = x[7:]
+        nu = x[7:13]
         d = dyn.derivative(x, sp, env, wtab)
         nu_dot = np.linalg.solve(m, -coriolis_matrix(m, nu) @ nu)
         assert np.allclose(d[7:], nu_dot, rtol=1e-10, atol=1e-12)

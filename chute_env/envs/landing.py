@@ -153,7 +153,7 @@ class LandingEnv(gym.Env):
         from chute_env.simulator import payload_state_u
 
         sim = self._core.sim
-        return payload_state_u(sim.X[:1], sim.z_payload[:1])[0][0]
+        return payload_state_u(sim.X[:1], sim.z_payload[:1], sim.hinge_z[:1])[0][0]
 
     def step(self, action):
         if self._core is None:

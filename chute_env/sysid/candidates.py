@@ -39,7 +39,9 @@ def _clip(effect: Effect, values: dict) -> dict:
 # descent the two differ by 0.1 % of the descent rate, far below what turbulence leaves in it. A sonde that
 # measures temperature gives it directly (the loader applies it); without one it is not identifiable.
 NOT_FITTED = {"temperature_offset": "not identifiable from the flight: it changes the descent rate as k_CD0 does "
-                                    "(0.1 % apart over the descent); measured instead where wind.csv has temperature_k"}
+                                    "(0.1 % apart over the descent); measured instead where wind.csv has temperature_k",
+              "payload_swing": "not fitted yet: its residual signature (the container's attitude and rates "
+                               "against the canopy's) and its false-claim rate are unmeasured; synth-drop flies it"}
 
 
 def library_candidates(flights: list[Flight], base_res: list[dict], eq_err: list[dict], seed: int = 0,
