@@ -6,7 +6,8 @@ differentiates the same state derivative the simulator integrates (:func:`chute_
 central differences, in the perturbation coordinates dx = [dv_b (3), domega_b (3), dphi (3)] with the attitude
 q = q_trim (x) [1, dphi / 2]; the position is left out (it does not feed back in calm air but through the
 density, a mode of hours). :func:`modes` lists the eigenvalues with their frequency, damping and a name read
-from the eigenvector (pendulum in the pitch or roll plane, heave, yaw, heading).
+from the eigenvector (pendulum in the pitch or roll plane, heave, yaw, heading; where the container swings,
+effect ``payload_swing``, its swing angles and rates are four more coordinates and its rocking mode is named).
 """
 
 from __future__ import annotations
@@ -25,6 +26,9 @@ from chute_env.simulator import DropSetup, pack_environment
 from chute_env.wind import WindProfile
 
 COORDS = ("u", "v", "w", "p", "q", "r", "roll", "pitch", "yaw")  # perturbation coordinates, {b} and body angles
+# and, where the container swings (effect payload_swing), its swing angles about x_b, y_b and their rates
+SWING_COORDS = ("swing_x", "swing_y", "swing_x_rate", "swing_y_rate")
+_SW = dyn.X_SWING
 
 
 class TrimError(ValueError):
@@ -40,7 +44,7 @@ def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Trim:
-    """Steady flight: the state x (13,), the air-relative speed (m/s), the total angle of attack (rad) and the
+    """Steady flight: the state x (NX,), the air-relative speed (m/s), the total angle of attack (rad) and the
     kernel inputs it was found with."""
 
     x: np.ndarray
@@ -113,11 +117,17 @@ def find_trim(system: SystemParams, altitude_msl: float = 1000.0, *, temperature
         elif glide_asked:
             raise TrimError(f"no steady glide near the trim angle {math.degrees(a0):.1f} deg: the restoring moment "
                             "keeps the vertical descent the only trim")
-    resid = dyn.derivative(x, sp, env, wtab)[7:13]
+    d = dyn.derivative(x, sp, env, wtab)
+    resid = np.concatenate([d[7:13], d[_SW + 2:_SW + 4]])  # a swinging container must hang still too
     if np.max(np.abs(resid)) > 1e-7:
         raise TrimError(f"trim residual {np.max(np.abs(resid)):.2e} (m/s^2, rad/s^2): no steady flight found")
     speed = float(np.linalg.norm(x[7:10]))
     return Trim(x, speed, math.acos(min(1.0, x[9] / speed)), sp, env, wtab)
+
+
+def coordinates(trim: Trim) -> tuple[str, ...]:
+    """The perturbation coordinates of a trim: :data:`COORDS`, and :data:`SWING_COORDS` where the container swings."""
+    return COORDS + SWING_COORDS if dyn.swing_mode_rate(trim.sp) > 0.0 else COORDS
 
 
 def _perturbed(x0: np.ndarray, d: np.ndarray) -> np.ndarray:
@@ -126,6 +136,7 @@ def _perturbed(x0: np.ndarray, d: np.ndarray) -> np.ndarray:
     dq = np.concatenate([[1.0], 0.5 * d[6:9]])
     q = _quat_mul(x0[3:7], dq)
     x[3:7] = q / np.linalg.norm(q)
+    x[_SW:_SW + len(d) - 9] += d[9:]
     return x
 
 
@@ -135,15 +146,15 @@ def _rates(x0: np.ndarray, d: np.ndarray, sp, env, wtab) -> np.ndarray:
     q = x[3:7]
     q_conj = np.array([q[0], -q[1], -q[2], -q[3]])
     dphi = 2.0 * _quat_mul(q_conj, xd[3:7])[1:]  # body angular rate from q_dot: equals omega for the kernel
-    return np.concatenate([xd[7:13], dphi])
+    return np.concatenate([xd[7:13], dphi, xd[_SW:_SW + len(d) - 9]])
 
 
 def linearize(trim: Trim, *, steps=(1e-5, 1e-6, 1e-6)) -> np.ndarray:
-    """The 9 x 9 Jacobian A of d(dx)/dt = A dx at the trim (central differences of the compiled derivative;
-    steps in m/s, rad/s and rad)."""
-    n = len(COORDS)
+    """The Jacobian A of d(dx)/dt = A dx at the trim, 9 x 9 (13 x 13 with the swing: :func:`coordinates`), by
+    central differences of the compiled derivative; steps in m/s, rad/s and rad (the swing's in rad and rad/s)."""
+    n = len(coordinates(trim))
     jac = np.empty((n, n))
-    h = np.repeat(np.asarray(steps, dtype=float), 3)
+    h = np.concatenate([np.repeat(np.asarray(steps, dtype=float), 3), [steps[2]] * 2, [steps[1]] * 2])[:n]
     for k in range(n):
         e = np.zeros(n)
         e[k] = h[k]
@@ -176,8 +187,14 @@ class Mode:
 
 def _name(lam: complex, share: dict[str, float]) -> str:
     swing = {k: share[k] for k in ("u", "v", "p", "q", "roll", "pitch")}
-    groups = {"swing": sum(swing.values()), "heave": share["w"], "yaw": share["r"] + share["yaw"]}
+    container = {k: share.get(k, 0.0) for k in SWING_COORDS}
+    groups = {"swing": sum(swing.values()), "heave": share["w"], "yaw": share["r"] + share["yaw"],
+              "container": sum(container.values())}
     top = max(groups, key=groups.get)
+    if top == "container":  # the container rocking against the canopy: about y_b is in the pitch plane
+        plane = "pitch" if container["swing_y"] + container["swing_y_rate"] >= container["swing_x"] + container[
+            "swing_x_rate"] else "roll"
+        return f"container swing ({plane} plane)"
     if top == "heave":
         return "heave"
     if top == "yaw":
@@ -189,14 +206,16 @@ def _name(lam: complex, share: dict[str, float]) -> str:
 def modes_of(jac: np.ndarray, trim: Trim, radius_m: float) -> list[Mode]:
     """The modes of a Jacobian (one per complex pair, the one with positive frequency), slowest first."""
     lam, vec = np.linalg.eig(jac)
-    scale = np.array([1.0 / trim.speed_mps] * 3 + [radius_m / trim.speed_mps] * 3 + [1.0] * 3)
+    names = coordinates(trim)
+    scale = np.array(([1.0 / trim.speed_mps] * 3 + [radius_m / trim.speed_mps] * 3 + [1.0] * 3
+                      + [1.0] * 2 + [radius_m / trim.speed_mps] * 2)[:len(names)])
     out = []
     for k in np.argsort(np.abs(lam)):
         lk = complex(lam[k])
         if lk.imag < -1e-9:
             continue
         mag = np.abs(vec[:, k] * scale)
-        share = dict(zip(COORDS, (mag / mag.sum()).tolist(), strict=True))
+        share = dict(zip(names, (mag / mag.sum()).tolist(), strict=True))
         wn = abs(lk)
         zeta = -lk.real / wn if wn > 1e-9 else 0.0
         f = lk.imag / (2 * math.pi)

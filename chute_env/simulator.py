@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from chute_env import dynamics as dyn
 from chute_env.actuators import ACTION_PRESSURE, check_actions, relative_length
@@ -145,8 +146,6 @@ def container_attitude(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     swing = x[:, _SWING]
     if not swing.any():
         return x[:, _Q], x[:, _OMEGA]
-    from scipy.spatial.transform import Rotation
-
     r_bp = Rotation.from_euler("XY", swing[:, :2])
     q = (Rotation.from_quat(x[:, _Q][:, [1, 2, 3, 0]]) * r_bp).as_quat()[:, [3, 0, 1, 2]]
     th1, w1, w2 = swing[:, 0], swing[:, 2], swing[:, 3]
@@ -283,10 +282,9 @@ class Simulator:
     def restart_drops(self, indices, x: np.ndarray, pressure: np.ndarray, *, t_s: float = 0.0,
                       actions=None) -> None:
         """Continue the drops at ``indices`` (same setups) from states x (k, NX), or rigid ones (k, 13) [p_u, q_nb,
-        v_b, omega_b] with the swing at rest, and
-        riser pressures (k, 4), flying, with the clock at ``t_s`` and no actuations counted; ``actions``: the
-        commands held so far (k,), default neutral. What a planner's rollout or a replay from a measured state
-        needs; the turbulence state and generator go on as they were."""
+        v_b, omega_b] with the swing at rest, and riser pressures (k, 4), flying, with the clock at ``t_s`` and no
+        actuations counted; ``actions``: the commands held so far (k,), default neutral. What a planner's rollout or
+        a replay from a measured state needs; the turbulence state and generator go on as they were."""
         idx = np.asarray(list(indices), dtype=np.int64)
         self.X[idx] = dyn.full_state(np.asarray(x, dtype=float).reshape(len(idx), -1))
         self.P[idx] = np.asarray(pressure, dtype=float).reshape(len(idx), 4)

@@ -304,3 +304,20 @@ def test_rigid_states_are_accepted_where_rigid(system):
 
 def test_identification_does_not_fit_the_swing():
     assert "payload_swing" in NOT_FITTED
+
+
+def test_modes_name_the_container_swing(system):
+    """The modal analysis carries the swing coordinates where the container swings: its rocking mode appears at the
+    rate swing_mode_rate predicts, damped by the hinge, and the rigid system's pendulum stays where it was."""
+    from chute_env.modes import SWING_COORDS, system_modes
+
+    _, rigid = system_modes(system, 1000.0)
+    trim, swinging = system_modes(system, 1000.0, effects=((SWING, SWING.values({})),))
+    rocking = [m for m in swinging if m.name.startswith("container swing")]
+    assert len(rocking) == 2 and not any(m.name.startswith("container") for m in rigid)
+    assert set(SWING_COORDS) & set(rocking[0].shape)
+    assert 2 * np.pi * rocking[0].frequency_hz == pytest.approx(dyn.swing_mode_rate(trim.sp), rel=0.05)
+    assert rocking[0].damping_ratio > 0.1
+    pend = [m.frequency_hz for m in rigid if m.name.startswith("pendulum")]
+    pend_s = [m.frequency_hz for m in swinging if m.name.startswith("pendulum")]
+    assert pend_s == pytest.approx(pend, rel=0.02)
