@@ -13,8 +13,8 @@ import numpy as np
 
 from chute_env.atmosphere import ATMOSPHERE_MODELS, air_density
 from chute_env.frames import quat_to_euler
-from chute_env.kernel import ENV_SLICES, STATE_SLICES
-from chute_env.simulator import payload_state_u, steady_descent_rate
+from chute_env.kernel import ENV_SLICES
+from chute_env.simulator import container_attitude, payload_state_u, steady_descent_rate
 
 _ZG = ENV_SLICES["z_ground_msl"].start  # per-step hot path: the layout's offset, not a view object
 
@@ -112,10 +112,11 @@ def observe(sim, forecasts: ForecastTables, target_xy: np.ndarray, payload=None,
     obs[:, 0:2] = pos[:, :2] - target_xy
     obs[:, 2] = pos[:, 2] - sim.ENV[:, _ZG]
     obs[:, 3:6] = vel
-    eul = quat_to_euler(sim.X[:, STATE_SLICES["q_nb"]])
+    q_np, rates = container_attitude(sim.X)  # the IMU rides on the container (the canopy's where it is rigid)
+    eul = quat_to_euler(q_np)
     obs[:, 6], obs[:, 7] = eul[:, 0], eul[:, 1]
     obs[:, 8], obs[:, 9] = np.cos(eul[:, 2]), np.sin(eul[:, 2])
-    obs[:, 10:13] = sim.X[:, STATE_SLICES["omega_b"]]
+    obs[:, 10:13] = rates
     obs[:, 13:17] = sim.lbar
     obs[:, 17:21] = forecasts.lookup(obs[:, 2]) if forecast_rows is None else forecast_rows
     return np.clip(obs, OBS_LOW, OBS_HIGH)

@@ -321,3 +321,22 @@ def test_modes_name_the_container_swing(system):
     pend = [m.frequency_hz for m in rigid if m.name.startswith("pendulum")]
     pend_s = [m.frequency_hz for m in swinging if m.name.startswith("pendulum")]
     assert pend_s == pytest.approx(pend, rel=0.02)
+
+
+def test_the_environment_observes_the_container(system):
+    """A landing environment flown with the swing: its observation's attitude and rates are the container's (where
+    the IMU rides), which differ from the canopy's once the risers have set it swinging."""
+    from chute_env.envs.core import LandingCore
+    from chute_env.observation import observe
+    from chute_env.scenario import load_scenario
+
+    core = LandingCore(load_scenario("landing"), 1, effects=((SWING, SWING.values({"damping_ratio": 0.0})),))
+    core.reset_drops([0], [np.random.default_rng(3)])
+    for a in (1, 1, 5, 5, 3, 0, 0):
+        core.sim.step(np.array([a]))
+    obs = observe(core.sim, core.forecasts, core.target)
+    q_np, rates = container_attitude(core.sim.X)
+    assert np.abs(core.sim.X[0, SW][:2]).max() > 1e-3
+    np.testing.assert_allclose(obs[0, 10:13], rates[0])
+    np.testing.assert_allclose(obs[0, 6:8], quat_to_euler(q_np)[0, :2])
+    assert np.abs(obs[0, 10:13] - core.sim.X[0, 10:13]).max() > 1e-3
