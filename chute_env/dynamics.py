@@ -80,7 +80,7 @@ drop_stale_kernel_cache(Path(__file__).resolve().parent)  # before any kernel is
 # Recorded per substep: state (NX), relative riser lengths (4), wind at O incl. gust (3, ENU m/s)
 NREC = NX + 7
 X_SWING = STATE_SLICES["swing"].start
-SCRATCH_SHAPE = (17, 9)  # R_ub (3x3), then the swing's 8x9 linear system and partial velocities (swing_solve)
+SCRATCH_SHAPE = (11, 9)  # R_ub (3x3), then the swing's 8x9 linear system (swing_solve)
 
 # Offsets into the parameter and environment vectors, derived from their named layouts (chute_env.kernel); only
 # this module indexes them, every other one goes through kernel.SystemVector / kernel.EnvVector.
@@ -356,9 +356,28 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, t, r, out) -> None:
 
 
 @njit(cache=True)
+def solve_in_place(a) -> None:
+    """Solve A z = b for the augmented n x (n + 1) array [A | b], z into its last column: Gaussian elimination
+    without pivoting, for a symmetric positive definite A (a mass matrix)."""
+    n = a.shape[0]
+    for col in range(n):
+        piv = a[col, col]
+        for row in range(col + 1, n):
+            fac = a[row, col] / piv
+            if fac != 0.0:
+                for j in range(col, n + 1):
+                    a[row, j] -= fac * a[col, j]
+    for row in range(n - 1, -1, -1):
+        acc = a[row, n]
+        for j in range(row + 1, n):
+            acc -= a[row, j] * a[j, n]
+        a[row, n] = acc / a[row, row]
+
+
+@njit(cache=True)
 def swing_solve(x, sp, mt, mt3, kt, ixt, iyt, izt, f0, f1, f2, m0, m1, m2, gb0, gb1, gb2, scratch, out) -> None:
     """The accelerations of the system with its container swinging about a hinge, into ``out`` (nu_dot, swing);
-    ``scratch``: the kernel's (:data:`SCRATCH_SHAPE`), rows 3-16 used.
+    ``scratch``: the kernel's (:data:`SCRATCH_SHAPE`), rows 3-10 used.
 
     Kane's equations in the speeds z = [v_b, omega_b, theta_dot] (8): the rest of the system (canopy, lines, PMAs,
     with the apparent masses; mass matrix from mt .. izt, applied forces f, m about O, all of it as in the rigid
@@ -400,22 +419,41 @@ def swing_solve(x, sp, mt, mt3, kt, ixt, iyt, izt, f0, f1, f2, m0, m1, m2, gb0, 
     bx = q * ez - r * ey
     by = -s1 * w1 * w2 + r * ex - p * ez
     bz = c1 * w1 * w2 + p * ey - q * ex
-    a, vp, wp = scratch[3:11], scratch[11:14, :8], scratch[14:17, :8]
-    vp[:, :] = 0.0
-    wp[:, :] = 0.0
-    for i in range(3):
-        vp[i, i] = 1.0
-        wp[i, 3 + i] = 1.0
-    vp[0, 4], vp[0, 5], vp[1, 3], vp[1, 5], vp[2, 3], vp[2, 4] = rz, -ry, -rz, rx, ry, -rx
-    vp[1, 6], vp[2, 6], vp[0, 7], vp[1, 7], vp[2, 7] = j1y, j1z, j2x, j2y, j2z
-    wp[0, 6], wp[1, 7], wp[2, 7] = 1.0, c1, s1
+    # m_p V_p^T V_p + I_p W_p^T W_p by blocks: [[I, -[r_p]x, J], [., |r_p|^2 I - r_p r_p^T, r_p x J], [., ., J^T J]]
+    # times m_p, plus I_p [[0, 0, 0], [0, I, E], [0, E^T, E^T E = I]]; the right side V_p^T f_p - I_p W_p^T al_p0.
+    a = scratch[3:11]
+    a[:, :] = 0.0
+    rv = (rx, ry, rz)
+    jv = ((0.0, j1y, j1z), (j2x, j2y, j2z))
+    ev = ((1.0, 0.0, 0.0), (0.0, c1, s1))
+    rr2 = rx * rx + ry * ry + rz * rz
     fpx, fpy, fpz = mpl * (gb0 - ax), mpl * (gb1 - ay), mpl * (gb2 - az)
-    for i in range(8):
-        for j in range(8):
-            a[i, j] = (mpl * (vp[0, i] * vp[0, j] + vp[1, i] * vp[1, j] + vp[2, i] * vp[2, j])
-                       + ipl * (wp[0, i] * wp[0, j] + wp[1, i] * wp[1, j] + wp[2, i] * wp[2, j]))
-        a[i, 8] = (vp[0, i] * fpx + vp[1, i] * fpy + vp[2, i] * fpz
-                   - ipl * (wp[0, i] * bx + wp[1, i] * by + wp[2, i] * bz))
+    fv = (fpx, fpy, fpz)
+    for i in range(3):
+        a[i, i] = mpl
+        for j in range(3):
+            a[3 + i, 3 + j] = -mpl * rv[i] * rv[j]
+        a[3 + i, 3 + i] += mpl * rr2 + ipl
+    a[0, 4], a[0, 5], a[1, 5] = mpl * rz, -mpl * ry, mpl * rx
+    a[1, 3], a[2, 3], a[2, 4] = -mpl * rz, mpl * ry, -mpl * rx
+    for kk in range(2):
+        jx, jy, jz = jv[kk]
+        cx, cy, cz = ry * jz - rz * jy, rz * jx - rx * jz, rx * jy - ry * jx  # r_p x j_k
+        ex, ey, ez = ev[kk]
+        col = (jx, jy, jz, cx, cy, cz)
+        ecol = (0.0, 0.0, 0.0, ex, ey, ez)
+        for i in range(6):
+            a[i, 6 + kk] = a[6 + kk, i] = mpl * col[i] + ipl * ecol[i]
+        for ll in range(2):
+            a[6 + kk, 6 + ll] = mpl * (jx * jv[ll][0] + jy * jv[ll][1] + jz * jv[ll][2]) + (ipl if kk == ll else 0.0)
+        a[6 + kk, 8] = jx * fpx + jy * fpy + jz * fpz - ipl * (ex * bx + ey * by + ez * bz)
+    for i in range(3):
+        for j in range(3):
+            a[3 + j, i] = a[i, 3 + j]
+        a[i, 8] = fv[i]
+    a[3, 8] = ry * fpz - rz * fpy - ipl * bx
+    a[4, 8] = rz * fpx - rx * fpz - ipl * by
+    a[5, 8] = rx * fpy - ry * fpx - ipl * bz
     # the rest of the system: its M_RB + A (the closed-form solve's blocks) and its applied forces
     diag, tau = (mt, mt, mt3, ixt, iyt, izt), (f0, f1, f2, m0, m1, m2)
     for i in range(6):
@@ -427,19 +465,7 @@ def swing_solve(x, sp, mt, mt3, kt, ixt, iyt, izt, f0, f1, f2, m0, m1, m2, gb0, 
     a[3, 1] -= kt
     a[6, 8] -= sp[P_KSW] * th1 + sp[P_CSW] * w1
     a[7, 8] -= sp[P_KSW] * th2 + sp[P_CSW] * w2
-    # Gaussian elimination without pivoting: the matrix is symmetric positive definite (a mass matrix)
-    for col in range(8):
-        piv = a[col, col]
-        for row in range(col + 1, 8):
-            fac = a[row, col] / piv
-            if fac != 0.0:
-                for j in range(col, 9):
-                    a[row, j] -= fac * a[col, j]
-    for row in range(7, -1, -1):
-        acc = a[row, 8]
-        for j in range(row + 1, 8):
-            acc -= a[row, j] * a[j, 8]
-        a[row, 8] = acc / a[row, row]
+    solve_in_place(a)
     for i in range(6):
         out[7 + i] = a[i, 8]
     out[X_SWING], out[X_SWING + 1] = w1, w2

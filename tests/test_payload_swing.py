@@ -340,3 +340,13 @@ def test_the_environment_observes_the_container(system):
     np.testing.assert_allclose(obs[0, 10:13], rates[0])
     np.testing.assert_allclose(obs[0, 6:8], quat_to_euler(q_np)[0, :2])
     assert np.abs(obs[0, 10:13] - core.sim.X[0, 10:13]).max() > 1e-3
+
+
+def test_solve_in_place_against_numpy():
+    rng = np.random.default_rng(2)
+    m = rng.normal(size=(8, 8))
+    spd = m @ m.T + 8 * np.eye(8)
+    b = rng.normal(size=8)
+    aug = np.column_stack([spd, b])
+    dyn.solve_in_place(aug)
+    np.testing.assert_allclose(aug[:, 8], np.linalg.solve(spd, b), rtol=1e-12)
