@@ -59,6 +59,33 @@ def test_loader_names_line_and_column_of_a_velocity_outlier(one_drop, tmp_path):
         load_flight(bad)
 
 
+def test_loader_keeps_a_drop_whose_track_is_smoothed_too_little(tmp_path, monkeypatch):
+    """Session 22's study refused drop 3 of campaign 7917 (yaw bias and breathing at 0.3): the cross-validated
+    spline followed the GPS altitude's 3 m noise and its derivative scattered by 2.4 m/s, one sample 8.0 m/s off
+    the measured vz. Judged against that scatter the drop loads; a 25 m/s spike in it is still refused."""
+    from chute_env.effects import EFFECTS
+
+    effects = ((EFFECTS["rigging_yaw_bias"], {"cn0": 0.00019982502713361048}),
+               (EFFECTS["breathing"], {"amplitude": 0.10739317420740899, "frequency_hz": 0.16264877824873364,
+                                       "phase_rad": -0.1559962043285994}))
+    drop = tmp_path / "drop_03"
+    write_synthetic_drop(drop, SCENARIO, make_controller("excite"), "excite", 79173, effects=effects)
+    assert load_flight(drop).t.size > 100
+    with monkeypatch.context() as m:  # the fixed 6 m/s alone, as before
+        m.setattr("chute_env.sysid.flight.VEL_OUTLIER_SIGMAS", 0.0)
+        with pytest.raises(FlightDataError, match=r"column 'vz': -8.31 m/s disagrees"):
+            load_flight(drop)
+
+    def spike(tr):
+        i = _gps_rows(tr)[300]
+        tr["vz"][i] += 25.0
+        spike.line = i + 2
+
+    spiked = _corrupt(drop, tmp_path / "spiked", spike)
+    with pytest.raises(FlightDataError, match=rf"line {spike.line}, column 'vz'.*robust standard deviations"):
+        load_flight(spiked)
+
+
 def test_loader_rejects_incomplete_fixes_and_long_gaps(one_drop, tmp_path):
     def half_fix(tr):
         i = _gps_rows(tr)[50]

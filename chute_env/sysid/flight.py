@@ -41,7 +41,12 @@ HIGHPASS_S = 20.0  # s, window of the residual high-pass
 MIN_DURATION_S = 30.0
 GAP_WARN_S, GAP_ERROR_S = 3.0, 30.0
 VEL_BIAS_ERROR_MPS = 1.0  # mean |GPS velocity - d/dt GPS position| beyond this: the log is inconsistent
-VEL_OUTLIER_MPS = 6.0  # one sample this far from the position track's derivative
+VEL_OUTLIER_MPS = 6.0  # one sample this far from the position track's derivative ...
+# ... and this many robust standard deviations of the whole track's disagreement, where the spline follows the GPS
+# position's noise: its cross-validated weight is ambiguous where the descent itself wavers (breathing, gusts), and
+# the derivative of a track smoothed too little scatters by metres a second (session 22, study seed 7917: 2.4 m/s
+# against 0.15-0.45 on the other drops, one sample 8.0 m/s off, the drop refused)
+VEL_OUTLIER_SIGMAS = 6.0
 
 
 class FlightDataError(DropLogError):
@@ -331,10 +336,13 @@ def _gps_track(tr: dict, tpath: Path, notes: list[str]):
                                   f"position track by {np.mean(d[core]):+.2f} m/s on average (allowed "
                                   f"{VEL_BIAS_ERROR_MPS} m/s): wrong units, frame or sign?")
         k = int(np.argmax(np.abs(d[core]))) + 4
-        if abs(d[k]) > VEL_OUTLIER_MPS:
+        scatter = 1.4826 * float(np.median(np.abs(d[core] - np.median(d[core]))))
+        limit = max(VEL_OUTLIER_MPS, VEL_OUTLIER_SIGMAS * scatter)
+        if abs(d[k]) > limit:
             raise FlightDataError(f"{tpath}: line {_line(rows[gps], k)}, column {c!r}: {vel[k, j]:.2f} m/s "
                                   f"disagrees with the position track ({vel[k, j] - d[k]:.2f} m/s) by more "
-                                  f"than {VEL_OUTLIER_MPS} m/s")
+                                  f"than {limit:.3g} m/s ({VEL_OUTLIER_MPS:g} m/s, or {VEL_OUTLIER_SIGMAS:g} robust "
+                                  f"standard deviations of the track's disagreement)")
     return tg, pos_spl, _splines(tg, vel), (tg, pos, vel)
 
 
