@@ -97,8 +97,8 @@ def time_batch(batch_size: int, seconds: float, repeats: int = 3, effects: tuple
     """Physics (RK4) steps per second for batch_size default drops over ``seconds`` of flight, actions varying;
     ``effects`` ((Effect, values), ...) flown by every drop."""
     scenario = load_scenario("default")
-    setups = [dataclasses.replace(build_setup(scenario, np.random.default_rng(i)), effects=tuple(effects))
-              for i in range(batch_size)]
+    setups = [build_setup(scenario, np.random.default_rng(i)) for i in range(batch_size)]
+    setups = [dataclasses.replace(s, effects=tuple(s.effects) + tuple(effects)) for s in setups]
     best = np.inf
     nsteps = 0
     for rep in range(repeats + 1):
