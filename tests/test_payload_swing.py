@@ -100,8 +100,7 @@ def test_two_bodies_in_vacuum_keep_momentum_and_energy(system):
                                      i_xx=mp.i_xx - pl.i_xx_o, i_yy=mp.i_yy - pl.i_xx_o, i_zz=mp.i_zz - pl.i_zz_o)
         i_cg = rigid_body_matrix(canopy)[3:, 3:] - m_c * z_c * z_c * np.diag([1.0, 1.0, 0.0])  # about its c.g.
         r = r_ub_batch(xs[:, 3:7])
-        _, rates_p = container_attitude(xs)
-        q_p = container_attitude(xs)[0]
+        q_p, rates_p = container_attitude(xs)
         spin_p = pl.i_cc_centroid * np.einsum("nij,nj->ni", r_ub_batch(q_p), rates_p)
         spin_c = np.einsum("nij,nj->ni", r, xs[:, 10:13] @ i_cg.T)
         ang = (np.cross(pos_c, m_c * vel_c) + np.cross(pos_p, pl.mass_kg * vel_p) + spin_c + spin_p)
