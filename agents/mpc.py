@@ -47,7 +47,7 @@ from chute_env.frames import euler_to_quat, r_ub_batch
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.observation import OBS_INDEX
 from chute_env.params import SystemParams
-from chute_env.simulator import DropSetup, Simulator, payload_state_u
+from chute_env.simulator import DropSetup, Simulator
 from chute_env.wind import WindProfile
 from chute_env.wind_estimator import MEASUREMENT_STD_MPS, WindEstimator, gust_arguments, measured_wind_error
 
@@ -178,7 +178,7 @@ class MPCControl(Controller):
             t = sim.t.reshape(n, m, k)
             cmd = np.where(t < hold - 1e-9, acts, 0).ravel()
             sim.step(cmd)
-        pos, _ = payload_state_u(sim.X, sim.z_payload, sim.hinge_z)
+        pos, _ = sim.payload_state()
         miss = np.linalg.norm(pos[:, :2].reshape(n, m, k, 2) - self._targets[:, None, None, :], axis=-1).mean(axis=1)
         cost = miss + self.actuation_cost_m * sim.actuations.reshape(n, m, k)[:, 0]
         return np.argmin(cost, axis=1)

@@ -127,7 +127,7 @@ def find_trim(system: SystemParams, altitude_msl: float = 1000.0, *, temperature
 
 def coordinates(trim: Trim) -> tuple[str, ...]:
     """The perturbation coordinates of a trim: :data:`COORDS`, and :data:`SWING_COORDS` where the container swings."""
-    return COORDS + SWING_COORDS if dyn.swing_mode_rate(trim.sp) > 0.0 else COORDS
+    return COORDS + SWING_COORDS if SystemVector(trim.sp).swing_on != 0.0 else COORDS
 
 
 def _perturbed(x0: np.ndarray, d: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@ import numpy as np
 from chute_env.atmosphere import ATMOSPHERE_MODELS, air_density
 from chute_env.frames import quat_to_euler
 from chute_env.kernel import ENV_SLICES
-from chute_env.simulator import container_attitude, payload_state_u, steady_descent_rate
+from chute_env.simulator import container_attitude, steady_descent_rate
 
 _ZG = ENV_SLICES["z_ground_msl"].start  # per-step hot path: the layout's offset, not a view object
 
@@ -108,7 +108,7 @@ def observe(sim, forecasts: ForecastTables, target_xy: np.ndarray, payload=None,
     """Noise-free observation rows (N, N_OBS) float64 for all drops of a Simulator (``payload``: the
     container's (position, velocity), ``forecast_rows``: forecasts.lookup at its height, if already computed)."""
     obs = np.empty((sim.n, N_OBS))
-    pos, vel = payload_state_u(sim.X, sim.z_payload, sim.hinge_z) if payload is None else payload
+    pos, vel = sim.payload_state() if payload is None else payload
     obs[:, 0:2] = pos[:, :2] - target_xy
     obs[:, 2] = pos[:, 2] - sim.ENV[:, _ZG]
     obs[:, 3:6] = vel

@@ -389,6 +389,10 @@ class Simulator:
         """(N,) z_b of each drop's swing hinge (m; the container's centroid where it does not swing)."""
         return SystemVector(self.SP).hinge_z_m
 
+    def payload_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every drop's container centroid position (m) and velocity (m/s), ENU, swung where it swings."""
+        return payload_state_u(self.X, self.z_payload, self.hinge_z)
+
     def payload_position_velocity_u(self, x: np.ndarray, i: int):
         """Container centroid position (m) and velocity (m/s) in ENU for states x (M, NX) of drop i."""
         x = np.atleast_2d(x)

@@ -42,6 +42,20 @@ def _gps_rows(tr):
     return np.flatnonzero(np.isfinite(tr["x"]))
 
 
+def _velocity_spike(src, dst, column, fix, mps=25.0):
+    """A copy of the drop ``src`` at ``dst`` with GPS fix number ``fix``'s ``column`` off by ``mps``; (path, the
+    csv line of that fix)."""
+    line = {}
+
+    def spike(tr):
+        i = _gps_rows(tr)[fix]
+        tr[column][i] += mps
+        line["n"] = i + 2
+
+    path = _corrupt(src, dst, spike)
+    return path, line["n"]
+
+
 def test_loader_rejects_velocity_with_the_wrong_sign(one_drop, tmp_path):
     bad = _corrupt(one_drop, tmp_path / "d", lambda tr: tr.__setitem__("vx", -tr["vx"]))
     with pytest.raises(FlightDataError, match=r"trajectory\.csv: column 'vx'.*on average"):
@@ -49,13 +63,8 @@ def test_loader_rejects_velocity_with_the_wrong_sign(one_drop, tmp_path):
 
 
 def test_loader_names_line_and_column_of_a_velocity_outlier(one_drop, tmp_path):
-    def spike(tr):
-        i = _gps_rows(tr)[200]
-        tr["vy"][i] += 25.0
-        spike.line = i + 2
-
-    bad = _corrupt(one_drop, tmp_path / "d", spike)
-    with pytest.raises(FlightDataError, match=rf"line {spike.line}, column 'vy'"):
+    bad, line = _velocity_spike(one_drop, tmp_path / "d", "vy", 200)
+    with pytest.raises(FlightDataError, match=rf"line {line}, column 'vy'"):
         load_flight(bad)
 
 
@@ -76,13 +85,8 @@ def test_loader_keeps_a_drop_whose_track_is_smoothed_too_little(tmp_path, monkey
         with pytest.raises(FlightDataError, match=r"column 'vz': -8.31 m/s disagrees"):
             load_flight(drop)
 
-    def spike(tr):
-        i = _gps_rows(tr)[300]
-        tr["vz"][i] += 25.0
-        spike.line = i + 2
-
-    spiked = _corrupt(drop, tmp_path / "spiked", spike)
-    with pytest.raises(FlightDataError, match=rf"line {spike.line}, column 'vz'.*robust standard deviations"):
+    spiked, line = _velocity_spike(drop, tmp_path / "spiked", "vz", 300)
+    with pytest.raises(FlightDataError, match=rf"line {line}, column 'vz'.*robust standard deviations"):
         load_flight(spiked)
 
 

@@ -26,7 +26,7 @@ from chute_env.episodes import sample_episode
 from chute_env.kernel import ENV_SLICES
 from chute_env.observation import N_OBS, OBS_HIGH, OBS_INDEX, OBS_LOW, ForecastTables, observe
 from chute_env.scenario import Scenario
-from chute_env.simulator import Simulator, payload_state_u
+from chute_env.simulator import Simulator
 from chute_env.wind_estimator import WindObservation
 
 _ZG = ENV_SLICES["z_ground_msl"].start  # per-step hot path: the layout's offset, not a view object
@@ -85,7 +85,7 @@ class LandingCore:
             out[k] = noisy
         if self.wind_obs is not None:
             out = self.wind_obs.start(indices, out)
-        payload = payload_state_u(self.sim.X, self.sim.z_payload, self.sim.hinge_z)
+        payload = self.sim.payload_state()
         rows = self.forecasts.lookup(payload[0][:, 2] - self.sim.ENV[:, _ZG])
         full = np.zeros((self.n, out.shape[1]), dtype=np.float32)
         full[indices] = out
@@ -132,7 +132,7 @@ class LandingCore:
         return np.clip(row, OBS_LOW, OBS_HIGH).astype(np.float32)
 
     def _predicted_miss(self, payload=None, forecast_rows=None) -> np.ndarray:
-        pos, _ = payload_state_u(self.sim.X, self.sim.z_payload, self.sim.hinge_z) if payload is None else payload
+        pos, _ = self.sim.payload_state() if payload is None else payload
         if forecast_rows is None:
             forecast_rows = self.forecasts.lookup(pos[:, 2] - self.sim.ENV[:, _ZG])
         return np.linalg.norm(pos[:, :2] - self.target + forecast_rows[:, 2:4], axis=1)
@@ -166,7 +166,7 @@ class LandingCore:
         sim.step(actions)
         terminated = sim.status == dyn.LANDED
         truncated = sim.truncated & ~terminated
-        payload = payload_state_u(sim.X, sim.z_payload, sim.hinge_z)
+        payload = sim.payload_state()
         rows = self.forecasts.lookup(payload[0][:, 2] - sim.ENV[:, _ZG])
         out = self._observed(observe(sim, self.forecasts, self.target, payload, rows))
         miss_pred = self._predicted_miss(payload, rows)

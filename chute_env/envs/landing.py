@@ -150,10 +150,8 @@ class LandingEnv(gym.Env):
         return obs, self._core.episode_info(0)
 
     def _payload_position(self) -> np.ndarray:
-        from chute_env.simulator import payload_state_u
-
         sim = self._core.sim
-        return payload_state_u(sim.X[:1], sim.z_payload[:1], sim.hinge_z[:1])[0][0]
+        return sim.payload_position_velocity_u(sim.X[:1], 0)[0][0]
 
     def step(self, action):
         if self._core is None:
