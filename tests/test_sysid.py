@@ -236,6 +236,38 @@ def test_an_effect_whose_intervals_hold_its_null_is_not_distinguished():
                      drive_factor=(0.9, [0.7, 1.1], False))
     assert not_distinguished([drag_7901, drag_real, thermal, pma_fixed]) == ["control_drag", "vertical_air"]
     assert not_distinguished([drag_real]) == []
+    # An effect with a signature test is judged by it alone, whatever the final fit's intervals hold.
+    steps = {"channels": ["vz_hp"], "params": {"d1": {"value": -0.08, "ci95": [-0.12, -0.04]},
+                                               "d2": {"value": -0.01, "ci95": [-0.05, 0.03]}}}
+    flat = {"channels": ["vz_hp"], "params": {"d1": {"value": 0.01, "ci95": [-0.03, 0.05]},
+                                              "d2": {"value": -0.01, "ci95": [-0.05, 0.03]}}}
+    assert not_distinguished([drag_7901 | {"signature_test": steps}]) == []
+    assert not_distinguished([drag_real | {"signature_test": flat}]) == ["control_drag"]
+
+
+@pytest.mark.parametrize("injected", [True, False])
+def test_the_signature_test_sees_a_vented_drag_in_the_descent_rate_steps(tmp_path, injected):
+    """signature_test on two excited drops (the declared system otherwise): with a drag of d1 = -0.1, d2 = -0.2
+    both intervals hold the truth and d2's excludes 0 (d1's did not on these two drops), so the effect is told
+    from none; without it, 0 is inside both and it is not. Effect-free pairs 101-120 gave |t| <= 0.85."""
+    from chute_env.sysid.fit import Dataset, Structure, Term
+    from chute_env.sysid.pipeline import signature_test
+
+    drag = EFFECTS["control_drag"]
+    truth = {"d1": -0.1, "d2": -0.2}
+    write_campaign(tmp_path, SCENARIO, [61, 62], uncontrolled=0,
+                   effects=((drag, drag.values(truth)),) if injected else ())
+    flights = [load_flight(d) for d in sorted(tmp_path.glob("drop_*"))]
+    declared = {k: getattr(SCENARIO.system.aero, k) for k in ("k_cd0", "k_cda", "k_cm")}
+    start = Structure.base(declared).with_term(Term(drag, drag.values({"d1": -0.05, "d2": -0.05}), ("d1", "d2")))
+    test = signature_test(Dataset(flights), start, "control_drag")
+    assert test["channels"] == ["vz_hp"] and set(test["params"]) == {"d1", "d2"}
+    for k, p in test["params"].items():
+        lo, hi = p["ci95"]
+        assert lo <= (truth[k] if injected else 0.0) <= hi, (k, p)
+    assert not_distinguished([{"name": "control_drag", "params": {}, "signature_test": test}]) == \
+        ([] if injected else ["control_drag"])
+    assert signature_test(Dataset(flights), start.freeze(), "control_drag") is None  # nothing fitted: no test
 
 
 def test_sysid_cli_rejects_a_folder_that_is_no_log(tmp_path, capsys):

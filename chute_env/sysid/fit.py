@@ -104,6 +104,8 @@ class Dataset:
     flights: list[Flight]
     scales: dict | None = None
     noise: NoiseModel | None = None
+    channels: tuple[str, ...] | None = None  # the cost channels summed; None: all of them
+    until: tuple[int, ...] | None = None  # per flight, the leading samples the cost sums; None: all of them
 
     def __post_init__(self):
         self.bases = [wind_basis(f) for f in self.flights]
@@ -131,7 +133,8 @@ class Dataset:
     def vectors(self, structures: list[Structure]) -> list[np.ndarray]:
         out = []
         for row in self.residual_sets(structures):
-            parts = [p for r in row for p in normalized_parts(r, self.scales)]
+            parts = [p[:None if self.until is None else self.until[i]]
+                     for i, r in enumerate(row) for p in normalized_parts(r, self.scales, self.channels)]
             self.block_sizes = [len(p) for p in parts]
             out.append(np.concatenate(parts))
         return out
@@ -247,7 +250,8 @@ def jackknife_se(data: Dataset, structure: Structure, run_many=None) -> np.ndarr
     n = len(data.flights)
     if n < 3 or not structure.free:
         return None
-    subs = [Dataset([f for i, f in enumerate(data.flights) if i != k], data.scales, data.noise) for k in range(n)]
+    subs = [Dataset([f for i, f in enumerate(data.flights) if i != k], data.scales, data.noise, data.channels,
+                    None if data.until is None else data.until[:k] + data.until[k + 1:]) for k in range(n)]
     refits = [(sub, structure) for sub in subs]
     est = np.array(run_many(_refit_theta, refits) if run_many else [_refit_theta(*a) for a in refits])
     # a periodic parameter's refits, wrapped into its bounds, taken at the turn nearest the full fit's value

@@ -42,7 +42,7 @@ from chute_env.sysid import fit as fitmod
 from chute_env.sysid.candidates import NOT_FITTED, library_candidates
 from chute_env.sysid.compatibility import estimate_gps_latency, estimate_imu_offset
 from chute_env.sysid.fit import Dataset, Structure, Term
-from chute_env.sysid.flight import Flight, FlightDataError, load_flight
+from chute_env.sysid.flight import GRID_DT, HIGHPASS_S, Flight, FlightDataError, load_flight
 from chute_env.sysid.gust_swing import gust_swing
 from chute_env.sysid.replay import AERO, replay
 from chute_env.sysid.residuals import (
@@ -518,28 +518,77 @@ def _with_intervals(result) -> tuple[list[dict], dict]:
 def _final_fit(sp: Split, structure: Structure, free_of: dict, run_many):
     """The base factors and the kept effects refitted together on the fitting drops, standard errors the larger of
     the asymptotic and the delete-one-drop jackknife's (section 5 of docs/sysid.md): the fit, the effects and the
-    base factors with their intervals."""
+    base factors with their intervals; an effect with signature channels also carries its
+    :func:`signature_test`."""
     result = fitmod.fit(sp.fit, with_free(structure, free_of))
     se_jack = fitmod.jackknife_se(sp.fit, result.structure, run_many)
     if se_jack is not None:
         result.dof = np.where(se_jack > result.se, len(sp.fit.flights) - 1.0, math.inf)
         result.se = np.maximum(result.se, se_jack)
-    return (result, *_with_intervals(result))
+    effects, base_ci = _with_intervals(result)
+    every = Dataset(sp.fit.flights + sp.heldout.flights, sp.fit.scales)
+    for e in effects:
+        test = signature_test(every, result.structure, e["name"])
+        if test is not None:
+            e["signature_test"] = test
+    return result, effects, base_ci
+
+
+def signature_test(data: Dataset, structure: Structure, name: str) -> dict | None:
+    """The no-effect test of an effect that declares ``signature`` channels, made in them: its fitted ``null``
+    parameters refitted in those output-error channels alone on ``data`` (every drop), all else held at
+    ``structure`` (the final fit), with asymptotic 95 % intervals (the effective sample size of the channel's
+    coloured residual). None for an effect without a signature or a fitted null parameter, or where no drop's
+    replay flies a high-pass window.
+
+    Why: a vented riser's drag is nearly a k_CD0 change on the excited drops, told from it only by comparing them
+    with the uncontrolled ones, whose gust drift differs drop by drop; a campaign's fitting drops hold one
+    uncontrolled drop, and the delete-one-drop jackknife that deletes it leaves d1, d2 unidentified, so the
+    interval of the final fit held 0 for three of the five true drags the session-22 study missed (seeds 7918,
+    7921, 7923 at 0.3 of the MIL-spec level). Within a drop the vented count changes every 8-20 s, stepping the
+    high-passed descent rate, while the gusts' slow drift is filtered out. On pairs of excited drops with the
+    declared system otherwise (0.3 of the MIL-spec level), a drag of -0.1, -0.2 gave d2 t = -3.7 and -4.2, and ten
+    effect-free pairs |t| <= 0.85 (docs/sysid.md, section 5)."""
+    names = [t.effect.name for t in structure.terms]
+    i = names.index(name)
+    term = structure.terms[i]
+    tested = tuple(k for k in term.effect.null if k in term.free)
+    if not term.effect.signature or not tested:
+        return None
+    held = structure.freeze()
+    held.terms[i].free = tested
+    # Summed up to one high-pass window before the final fit's replay lands: the channels end there, and a replay
+    # landing a sample earlier would refill the high-pass tail (the finite differences read that step, not the
+    # effect, and the fit stalls at its start).
+    window = round(HIGHPASS_S / GRID_DT)
+    until = tuple(max(0, int(np.flatnonzero(np.isfinite(r["vz"]))[-1]) + 1 - window) if np.isfinite(r["vz"]).any()
+                  else 0 for r in data.residual_sets([structure])[0])
+    if not any(until):
+        return None
+    res = fitmod.fit(Dataset(data.flights, data.scales, channels=term.effect.signature, until=until), held)
+    values = res.structure.terms[i].values
+    return {"channels": list(term.effect.signature),
+            "params": {k: {"value": values[k], "se": float(se), "ci95": list(ci)}
+                       for k, se, ci in zip(tested, res.se, res.ci95(), strict=True)}}
 
 
 def not_distinguished(effects: list[dict]) -> list[str]:
     """The kept effects (as :func:`_with_intervals` lists them) that the campaign cannot tell from no effect: every
     parameter of the effect's ``null`` (its no-effect values) that was fitted has the null value inside its 95 %
-    interval. An effect without a fitted null parameter has no such test and stays. The rule in one sentence: an
-    effect is claimed only when the drop-to-drop spread of the fit excludes that it does nothing. A claim can pass
+    interval, that of its ``signature_test`` where it has one (:func:`signature_test`), else the final fit's. An
+    effect without a fitted null parameter has no such test and stays. The rule in one sentence: an effect is
+    claimed only when the drop-to-drop spread of the fit, or for an effect with a signature its fit in those
+    channels, excludes that it does nothing. A claim can pass
     the held-out tests on one drop's air (seed 7901 at 0.3: a vented-riser drag of d1 -0.04 [-0.11, 0.03], d2 -0.03
     [-0.07, 0.005], claimed where it was not injected in five of the study's ten cases, whose drops they share) while
     the jackknife over the fitting drops sees no effect."""
     out = []
     for e in effects:
         null = EFFECTS[e["name"]].null
-        tested = [(k, v) for k, v in null.items() if e["params"].get(k, {}).get("fitted")]
-        if tested and all(e["params"][k]["ci95"][0] <= v <= e["params"][k]["ci95"][1] for k, v in tested):
+        judged = e["signature_test"]["params"] if "signature_test" in e else \
+            {k: p for k, p in e["params"].items() if p.get("fitted")}
+        tested = [(k, v) for k, v in null.items() if k in judged]
+        if tested and all(judged[k]["ci95"][0] <= v <= judged[k]["ci95"][1] for k, v in tested):
             out.append(e["name"])
     return out
 

@@ -3,9 +3,11 @@
 ``report.json`` keys (a public contract; add, never rename):
 
 - ``effects``: ``[{"name", "params": {NAME: {"value", "ci95": [lo, hi], "se", "fitted"}}}]``, empty when none is
-  supported; ``not_significant``: effects the attribution kept but the final fit could not tell from no effect
-  (each null value of the effect inside its 95 % interval), dropped, listed likewise; ``factors``: the base factors
-  k_cd0, k_cda, k_cm likewise;
+  supported; an effect that declares signature channels also has ``signature_test``: ``{"channels", "params":
+  {NAME: {"value", "se", "ci95"}}}``, its null parameters refitted in those channels alone, which decide whether it
+  is told from no effect; ``not_significant``: effects the attribution kept but the final fit could not tell from
+  no effect (each null value of the effect inside its 95 % interval, that of the signature test where it has
+  one), dropped, listed likewise; ``factors``: the base factors k_cd0, k_cda, k_cm likewise;
 - ``unexplained``: true when a significant residual structure remains that no candidate explains, with
   ``remaining`` (its signature, in words) and ``sparse_regression``;
 - ``metrics``: ``before`` / ``after``, each with ``fit`` and ``heldout`` blocks of ``position_rms_m``,
@@ -83,6 +85,10 @@ def _clean(o):
     return o
 
 
+def _intervals(params: dict) -> str:
+    return ", ".join(f"{k} {p['value']:.4g} [{p['ci95'][0]:.4g}, {p['ci95'][1]:.4g}]" for k, p in params.items())
+
+
 def markdown(rep: dict) -> str:
     m = rep["metrics"]
     lines = ["# System identification report", "",
@@ -95,13 +101,16 @@ def markdown(rep: dict) -> str:
             for k, p in e["params"].items():
                 ci = f"[{p['ci95'][0]:.4g}, {p['ci95'][1]:.4g}]" if p["fitted"] else "(fixed)"
                 lines.append(f"| {e['name']} | {k} | {p['value']:.4g} | {ci} |")
+        lines += [f"\n{e['name']} is told from no effect in {', '.join(e['signature_test']['channels'])} alone: "
+                  f"{_intervals(e['signature_test']['params'])}." for e in rep["effects"] if "signature_test" in e]
     else:
         lines.append("No candidate effect is supported by the held-out drops.")
     for e in rep.get("not_significant", []):
-        ci = ", ".join(f"{k} {p['value']:.4g} [{p['ci95'][0]:.4g}, {p['ci95'][1]:.4g}]"
-                       for k, p in e["params"].items() if p["fitted"])
+        test = e.get("signature_test")
+        where = f" of its fit in {', '.join(test['channels'])} alone" if test else ""
+        tested = test["params"] if test else {k: p for k, p in e["params"].items() if p["fitted"]}
         lines.append(f"\n{e['name']} passed the held-out tests but is not claimed: its no-effect value lies inside "
-                     f"every 95 % interval that tests it ({ci}).")
+                     f"every 95 % interval{where} that tests it ({_intervals(tested)}).")
     lines += ["", "## Base factors (Eqs. 25-26, Table 4 style)", "", "| factor | value | 95 % interval |",
               "|---|---|---|"]
     for k, p in rep["factors"].items():

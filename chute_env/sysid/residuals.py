@@ -134,9 +134,12 @@ def cost_channels(res: dict) -> list[str]:
     return names
 
 
-def normalized_parts(res: dict[str, np.ndarray], scales: dict | None = None) -> list[np.ndarray]:
-    """The cost's residual blocks: every cost channel over its scale, masked samples as 0 (fixed length)."""
-    return [np.nan_to_num(res[k] / scale_of(k, scales), nan=0.0) for k in cost_channels(res)]
+def normalized_parts(res: dict[str, np.ndarray], scales: dict | None = None,
+                     only: tuple[str, ...] | None = None) -> list[np.ndarray]:
+    """The cost's residual blocks: every cost channel (of ``only``, where given) over its scale, masked samples as
+    0 (fixed length)."""
+    return [np.nan_to_num(res[k] / scale_of(k, scales), nan=0.0) for k in cost_channels(res)
+            if only is None or k in only]
 
 
 def channel_costs(rows: list[dict], scales: dict | None = None) -> dict[str, float]:
