@@ -4,7 +4,8 @@ An effect has a registered ``name``, a ``description``, named parameters with de
 ``null``: the values of some of them at which it does nothing (identification claims it only where a fitted interval
 excludes one of them, :mod:`chute_env.sysid.pipeline`; empty: no such test), and optionally a ``signature``: the
 residual channels in which it shows apart from the base factors it trades with (identification measures the
-effect's own held-out gain there, :func:`chute_env.sysid.pipeline.direct_channels`; empty: every channel). It
+effect's own held-out gain there, :func:`chute_env.sysid.pipeline.direct_channels`, and tells it from no effect
+there, :func:`chute_env.sysid.pipeline.signature_test`; empty: every channel). It
 changes a drop through three hooks: :meth:`Effect.modify_setup` (the drop's environment: air, winds),
 :meth:`Effect.modify_params` (the compiled model's parameters by name, a :class:`chute_env.kernel.SystemVector`
 holding the effect knobs of :data:`chute_env.kernel.SYSTEM_FIELDS`) and :meth:`Effect.modify_sensors` (what
@@ -70,7 +71,8 @@ class Effect:
     params: dict[str, Param] = {}
     null: dict[str, float] = {}  # parameter values at which the effect does nothing (all of them together)
     # Output-error residual channels (OUTPUT_CHANNELS) in which the effect shows apart from the base factors it trades
-    # with; identification measures the effect's own held-out gain in them (every channel when empty).
+    # with; identification measures the effect's own held-out gain in them and tells it from no effect there (every
+    # channel and the final fit's intervals when empty).
     signature: tuple[str, ...] = ()
 
     def values(self, given: dict | None = None) -> dict[str, float]:
