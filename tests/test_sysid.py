@@ -243,6 +243,17 @@ def test_an_effect_whose_intervals_hold_its_null_is_not_distinguished():
                                               "d2": {"value": -0.01, "ci95": [-0.05, 0.03]}}}
     assert not_distinguished([drag_7901 | {"signature_test": steps}]) == []
     assert not_distinguished([drag_real | {"signature_test": flat}]) == ["control_drag"]
+    # ... and the report says which intervals decided
+    from chute_env.sysid.report import effect_lines
+
+    text = "\n".join(effect_lines({"effects": [drag_7901 | {"signature_test": steps}],
+                                   "not_significant": [drag_real | {"signature_test": flat}, thermal]}))
+    assert "| control_drag | d1 | -0.041 | [-0.114, 0.031] |" in text
+    assert "control_drag is told from no effect in vz_hp alone (a test; the table holds the estimates): d1 -0.08 " \
+           "[-0.12, -0.04], d2 -0.01 [-0.05, 0.03]." in text
+    assert "every 95 % interval of its fit in vz_hp alone that tests it (d1 0.01 [-0.03, 0.05]" in text
+    assert "vertical_air passed the held-out tests but is not claimed: its no-effect value lies inside every 95 % " \
+           "interval that tests it (w_peak_mps 1.6 [-2.7, 5.9], radius_m 900 [300, 1500])." in text
 
 
 @pytest.mark.parametrize("injected", [True, False])

@@ -526,11 +526,12 @@ def _final_fit(sp: Split, structure: Structure, free_of: dict, run_many):
         result.dof = np.where(se_jack > result.se, len(sp.fit.flights) - 1.0, math.inf)
         result.se = np.maximum(result.se, se_jack)
     effects, base_ci = _with_intervals(result)
-    every = Dataset(sp.fit.flights + sp.heldout.flights, sp.fit.scales)
-    for e in effects:
-        test = signature_test(every, result.structure, e["name"])
-        if test is not None:
-            e["signature_test"] = test
+    if any(t.effect.signature for t in result.structure.terms):
+        every = Dataset(sp.fit.flights + sp.heldout.flights, sp.fit.scales)
+        for e in effects:
+            test = signature_test(every, result.structure, e["name"])
+            if test is not None:
+                e["signature_test"] = test
     return result, effects, base_ci
 
 
@@ -561,8 +562,8 @@ def signature_test(data: Dataset, structure: Structure, name: str) -> dict | Non
     # landing a sample earlier would refill the high-pass tail (the finite differences read that step, not the
     # effect, and the fit stalls at its start).
     window = round(HIGHPASS_S / GRID_DT)
-    until = tuple(max(0, int(np.flatnonzero(np.isfinite(r["vz"]))[-1]) + 1 - window) if np.isfinite(r["vz"]).any()
-                  else 0 for r in data.residual_sets([structure])[0])
+    live = [np.flatnonzero(np.isfinite(r["vz"])) for r in data.residual_sets([structure])[0]]
+    until = tuple(max(0, int(k[-1]) + 1 - window) if len(k) else 0 for k in live)
     if not any(until):
         return None
     res = fitmod.fit(Dataset(data.flights, data.scales, channels=term.effect.signature, until=until), held)

@@ -89,20 +89,19 @@ def _intervals(params: dict) -> str:
     return ", ".join(f"{k} {p['value']:.4g} [{p['ci95'][0]:.4g}, {p['ci95'][1]:.4g}]" for k, p in params.items())
 
 
-def markdown(rep: dict) -> str:
-    m = rep["metrics"]
-    lines = ["# System identification report", "",
-             f"Fitting drops: {', '.join(rep['drops']['fit'])}; held out: {', '.join(rep['drops']['heldout'])}"
-             + (" (held-out time: the last part of the drop)" if rep["drops"]["heldout_by_time"] else "") + ".", "",
-             "## Effects", ""]
+def effect_lines(rep: dict) -> list[str]:
+    """The report's effects in markdown: the claimed ones' table with the signature tests that decided them, and
+    each effect the no-effect rule dropped, with the intervals that hold its null."""
+    lines = []
     if rep["effects"]:
         lines += ["| effect | parameter | value | 95 % interval |", "|---|---|---|---|"]
         for e in rep["effects"]:
             for k, p in e["params"].items():
                 ci = f"[{p['ci95'][0]:.4g}, {p['ci95'][1]:.4g}]" if p["fitted"] else "(fixed)"
                 lines.append(f"| {e['name']} | {k} | {p['value']:.4g} | {ci} |")
-        lines += [f"\n{e['name']} is told from no effect in {', '.join(e['signature_test']['channels'])} alone: "
-                  f"{_intervals(e['signature_test']['params'])}." for e in rep["effects"] if "signature_test" in e]
+        lines += [f"\n{e['name']} is told from no effect in {', '.join(e['signature_test']['channels'])} alone "
+                  f"(a test; the table holds the estimates): {_intervals(e['signature_test']['params'])}."
+                  for e in rep["effects"] if "signature_test" in e]
     else:
         lines.append("No candidate effect is supported by the held-out drops.")
     for e in rep.get("not_significant", []):
@@ -111,6 +110,16 @@ def markdown(rep: dict) -> str:
         tested = test["params"] if test else {k: p for k, p in e["params"].items() if p["fitted"]}
         lines.append(f"\n{e['name']} passed the held-out tests but is not claimed: its no-effect value lies inside "
                      f"every 95 % interval{where} that tests it ({_intervals(tested)}).")
+    return lines
+
+
+def markdown(rep: dict) -> str:
+    m = rep["metrics"]
+    lines = ["# System identification report", "",
+             f"Fitting drops: {', '.join(rep['drops']['fit'])}; held out: {', '.join(rep['drops']['heldout'])}"
+             + (" (held-out time: the last part of the drop)" if rep["drops"]["heldout_by_time"] else "") + ".", "",
+             "## Effects", ""]
+    lines += effect_lines(rep)
     lines += ["", "## Base factors (Eqs. 25-26, Table 4 style)", "", "| factor | value | 95 % interval |",
               "|---|---|---|"]
     for k, p in rep["factors"].items():
