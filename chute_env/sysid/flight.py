@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy
+from scipy import stats
 from scipy.interpolate import BSpline, make_smoothing_spline
 from scipy.ndimage import uniform_filter1d
 
@@ -336,7 +337,7 @@ def _gps_track(tr: dict, tpath: Path, notes: list[str]):
                                   f"position track by {np.mean(d[core]):+.2f} m/s on average (allowed "
                                   f"{VEL_BIAS_ERROR_MPS} m/s): wrong units, frame or sign?")
         k = int(np.argmax(np.abs(d[core]))) + 4
-        scatter = 1.4826 * float(np.median(np.abs(d[core] - np.median(d[core]))))
+        scatter = float(stats.median_abs_deviation(d[core], scale="normal"))
         limit = max(VEL_OUTLIER_MPS, VEL_OUTLIER_SIGMAS * scatter)
         if abs(d[k]) > limit:
             raise FlightDataError(f"{tpath}: line {_line(rows[gps], k)}, column {c!r}: {vel[k, j]:.2f} m/s "
