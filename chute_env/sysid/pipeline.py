@@ -48,10 +48,12 @@ from chute_env.sysid.replay import AERO, replay
 from chute_env.sysid.residuals import (
     SIGMA,
     channel_costs,
+    command_inputs,
     command_xcorr,
     equation_errors,
     mean_metrics,
     metrics,
+    pooled_xcorr,
     residual_scales,
     spectral_peak,
     tilt_envelope,
@@ -358,10 +360,11 @@ def _metrics(data: Dataset, structure: Structure) -> dict:
     return mean_metrics([metrics(r) for r in data.residual_sets([structure])[0]])
 
 
-def residual_tests(data: Dataset, structure: Structure) -> dict:
+def residual_tests(data: Dataset, structure: Structure, rows: list[dict] | None = None) -> dict:
     """Whiteness, spectral peak and command cross-correlation of the vz and heading residuals, and regressor
-    correlations of the vz residual, pooled over the drops of ``data``."""
-    rows = data.residual_sets([structure])[0]
+    correlations of the vz residual, pooled over the drops of ``data`` (``rows``: its residuals under
+    ``structure`` where already replayed)."""
+    rows = data.residual_sets([structure])[0] if rows is None else rows
     out = {}
     for ch in ("vz", "r", "tilt"):
         per = []
@@ -386,35 +389,60 @@ def residual_tests(data: Dataset, structure: Structure) -> dict:
     return out
 
 
-def remaining_structure(tested_sets: list[tuple[Dataset, dict]]) -> list[str]:
-    """Signatures of what the model still misses (empty when the residual shows none of them). A structure counts
-    when, in at least half the drops where it can be tested (controlled drops for the input correlations), it is
-    statistically significant and at least as large as the channel's measurement scale: a fitted effect a few
-    per cent off leaves significant but negligible traces, and one drop's oddity is not a property of the system.
-    ``tested_sets``: (dataset, its :func:`residual_tests`) pairs."""
+XCORR_CHANNELS = (("vz", SIGMA["vz_hp"]), ("r", SIGMA["r"]))  # residual channels tested against the inputs, and
+# the measurement scale an input-driven part must reach to count
+
+
+def pooled_input_xcorr(sets: list[tuple[Dataset, list[dict]]], max_lag_s: float = 20.0) -> dict:
+    """Per channel of :data:`XCORR_CHANNELS` and input of :func:`command_inputs`, the cross-correlation of the
+    residual with the input pooled over every controlled drop of ``sets`` ((dataset, its residual rows) pairs) at
+    a common lag (:func:`pooled_xcorr`), the lag in seconds. A property of the system acts alike in every drop,
+    so it correlates at one lag with one sign; pooling four drops halves the band that one drop's test has."""
+    out: dict = {}
+    for ch, _ in XCORR_CHANNELS:
+        pairs: dict[str, list] = {}
+        for data, rows in sets:
+            for f, r in zip(data.flights, rows, strict=True):
+                if f.controlled and ch in r:
+                    for name, u in command_inputs(f).items():
+                        pairs.setdefault(name, []).append((r[ch], u))
+        out[ch] = {}
+        for name, items in pairs.items():
+            x = pooled_xcorr(items, int(max_lag_s / GRID_DT))
+            out[ch][name] = x | {"lag_s": x.pop("lag") * GRID_DT}
+    return out
+
+
+def remaining_structure(tests: list[dict], pooled: dict) -> list[str]:
+    """Signatures of what the model still misses (empty when the residual shows none of them). An input-driven
+    structure counts when the residual's cross-correlation with an input, pooled over the controlled drops
+    (``pooled``, from :func:`pooled_input_xcorr`), exceeds ``XCORR_FACTOR`` times its 99 % band, its
+    input-driven part is at least the channel's measurement scale, and it has the pooled sign in at least half of
+    those drops: a fitted effect a few per cent off leaves significant but negligible traces, and one drop's
+    oddity is not a property of the system. A spectral peak counts when, in at least half the drops, it is
+    prominent and at least the measurement scale (``tests``: :func:`residual_tests` of each set of drops)."""
+    found = []
+    for ch, size in XCORR_CHANNELS:
+        for name, x in pooled.get(ch, {}).items():
+            if (x["drops"] and abs(x["rho"]) > XCORR_FACTOR * x["band99"] and x["explained"] >= size
+                    and x["same_sign"] >= math.ceil(0.5 * x["drops"])):
+                found.append(f"{ch} residual follows {name} over the {x['drops']} controlled drops (pooled "
+                             f"cross-correlation {x['rho']:+.2f} at {x['lag_s']:.1f} s, "
+                             f"{abs(x['rho']) / x['band99']:.1f} times its 99 % band, {x['explained']:.3g}; the "
+                             f"same sign in {x['same_sign']} of {x['drops']})")
     hits: dict[str, list[str]] = {}
     tested: dict[str, int] = {}
-    for data, tests in tested_sets:
-        by_name = {f.name: f for f in data.flights}
-        for ch, size in (("vz", SIGMA["vz_hp"]), ("r", SIGMA["r"])):
-            for t in tests[ch]:
-                f = by_name[t["drop"]]
-                xc = t["command_xcorr"]
-                for name, v in xc["max_by_input"].items():
-                    key = f"{ch} residual follows {name}"
-                    tested[key] = tested.get(key, 0) + int(f.controlled)
-                    if (f.controlled and abs(v) > XCORR_FACTOR * xc["band99_by_input"][name]
-                            and xc["explained_by_input"][name] >= size):
-                        hits.setdefault(key, []).append(f"{f.name}: cross-correlation {v:+.2f}, "
-                                                        f"{xc['explained_by_input'][name]:.3g}")
+    for per_set in tests:
+        for ch, size in XCORR_CHANNELS:
+            for t in per_set[ch]:
                 pk = t["spectral_peak"]
                 key = f"{ch} residual has a spectral peak"
                 tested[key] = tested.get(key, 0) + 1
                 if pk["prominence"] and pk["prominence"] > PEAK_PROMINENCE and pk["amplitude"] >= size:
-                    hits.setdefault(key, []).append(f"{f.name}: {pk['peak_hz']:.3f} Hz, {pk['prominence']:.0f}x "
+                    hits.setdefault(key, []).append(f"{t['drop']}: {pk['peak_hz']:.3f} Hz, {pk['prominence']:.0f}x "
                                                     f"the local trend, amplitude {pk['amplitude']:.3g}")
-    return [f"{key} in {len(v)} of {tested[key]} drops ({'; '.join(v)})" for key, v in hits.items()
-            if len(v) >= max(1, math.ceil(0.5 * tested[key]))]
+    return found + [f"{key} in {len(v)} of {tested[key]} drops ({'; '.join(v)})" for key, v in hits.items()
+                    if len(v) >= max(1, math.ceil(0.5 * tested[key]))]
 
 
 def drag_far_from_declared(k_cd0: float, declared: float) -> str | None:
@@ -739,8 +767,11 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         current = Structure([t for t in current.terms if t.effect.name not in weak])
         result, effects, base_ci = _final_fit(sp, current, free_of, run_many)
     final = result.structure
-    tests_after = {"fit": residual_tests(sp.fit, final), "heldout": residual_tests(sp.heldout, final)}
-    remaining = remaining_structure([(sp.fit, tests_after["fit"]), (sp.heldout, tests_after["heldout"])])
+    rows_after = [(data, data.residual_sets([final])[0]) for data in (sp.fit, sp.heldout)]
+    tests_after = {k: residual_tests(data, final, rows) for k, (data, rows) in zip(("fit", "heldout"), rows_after,
+                                                                                     strict=True)}
+    pooled = pooled_input_xcorr(rows_after)
+    remaining = remaining_structure([tests_after["fit"], tests_after["heldout"]], pooled)
     sparse = sparse_residual_model(sp.fit, sp.heldout, final)
     if sparse["heldout_r2"] is not None and sparse["heldout_r2"] > SPARSE_R2:
         remaining.append(f"sparse regression explains {sparse['heldout_r2']:.0%} of the held-out vz residual: "
@@ -769,7 +800,8 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "sparse_regression": sparse,
         "metrics": {"before": {"fit": _metrics(sp.fit, baseline), "heldout": _metrics(sp.heldout, baseline)},
                     "after": {"fit": _metrics(sp.fit, final), "heldout": _metrics(sp.heldout, final)}},
-        "residual_tests": {"before": residual_tests(sp.heldout, baseline), "after": tests_after["heldout"]},
+        "residual_tests": {"before": residual_tests(sp.heldout, baseline), "after": tests_after["heldout"],
+                           "pooled_input_xcorr_after": pooled},
         "channel_scales": scales,
         "thresholds": {"err_min": ERR_MIN, "err_total_claim": ERR_TOTAL_CLAIM, "err_total_min": ERR_TOTAL_MIN,
                        "f_p": F_P, "worse_p": WORSE_P, "acts": ACTS, "direct_share": DIRECT_SHARE,

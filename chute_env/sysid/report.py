@@ -12,7 +12,9 @@
   ``remaining`` (its signature, in words) and ``sparse_regression``;
 - ``metrics``: ``before`` / ``after``, each with ``fit`` and ``heldout`` blocks of ``position_rms_m``,
   ``descent_rate_rms_mps``, ``heading_rms_deg``, ``touchdown_miss_m``;
-- ``residual_tests`` (whiteness, spectral peak, command cross-correlation; before / after on the held-out drops),
+- ``residual_tests`` (whiteness, spectral peak, command cross-correlation; before / after on the held-out drops;
+  ``pooled_input_xcorr_after``: per channel and input the cross-correlation pooled over every controlled drop,
+  ``{"rho", "lag_s", "band99", "explained", "drops", "same_sign"}``, which ``unexplained`` reads),
   ``attribution`` (every round's candidates and their scores), ``baseline`` (the two steps), ``drops``,
   ``loader_notes``, ``imu_time_offset_s``, ``gps_latency_s``, ``time_shifts`` (every clock estimate with its
   standard error, correlation and whether it was applied), ``temperature`` (``identifiable``, ``note`` and per drop

@@ -224,38 +224,70 @@ def spectral_peak(e: np.ndarray, fmin: float = 0.04) -> dict:
     return {"peak_hz": float(f[best_k]), "prominence": float(best), "amplitude": float(np.hypot(*c))}
 
 
-def command_xcorr(flight: Flight, e: np.ndarray, max_lag_s: float = 20.0) -> dict:
-    """Largest normalized cross-correlation of a residual with each input at lags 0..max_lag (residual after the
-    input) and each input's 99 % band under independence. Inputs: each riser's commanded venting, and (with riser
-    telemetry) the yaw input of Eq. 23, the dynamic-asymmetry coefficient C_n(l). Both series are coloured (held
-    commands, slow residuals), so the band uses Bartlett's variance sum_k rho_e(k) rho_u(k) / n, not 1/n.
-    ``explained`` is |rho| times the residual's RMS: the size of the input-driven part, to weigh against the
-    channel's measurement scale."""
-    ok = np.isfinite(e)
-    e = np.where(ok, e - np.nanmean(e), 0.0)
-    cmd = 1.0 - ACTION_PRESSURE[flight.action_at(flight.t + 0.25)]  # (n, 4): 1 where riser k is commanded vented
+def command_inputs(flight: Flight) -> dict[str, np.ndarray]:
+    """The inputs a residual is tested against, on the flight grid: each riser's commanded venting (1 where riser
+    k is commanded vented) and, with riser telemetry, the yaw input of Eq. 23, the dynamic-asymmetry coefficient
+    C_n(l)."""
+    cmd = 1.0 - ACTION_PRESSURE[flight.action_at(flight.t + 0.25)]
     inputs = {f"riser{k + 1}": cmd[:, k] for k in range(4)}
     if flight.lbar is not None:
         peak = flight.system.control.yaw_moment_peak
         inputs["yaw_input"] = np.array([yaw_asymmetry_coefficient(lb, peak) for lb in flight.lbar])
-    n = len(e)
-    lags = range(0, int(max_lag_s / GRID_DT) + 1)
-    kmax = min(n - 1, int(60.0 / GRID_DT))
-    rho_e = _acf(e, kmax)
-    rms = float(np.sqrt(np.sum(e**2) / max(ok.sum(), 1)))
-    best, band, explained = {}, {}, {}
-    for name, u in inputs.items():
-        u = u - u.mean()
-        su = np.sqrt(np.sum(u**2))
-        if su == 0 or not ok.any():
-            best[name], band[name], explained[name] = 0.0, 1.0, 0.0
+    return inputs
+
+
+def pooled_xcorr(pairs: list[tuple[np.ndarray, np.ndarray]], max_lag: int) -> dict:
+    """Cross-correlation of residuals ``e`` with an input ``u`` (one pair per drop, NaN where a residual has no
+    sample) pooled over the drops at a common lag 0..``max_lag`` samples (residual after the input), and its 99 %
+    band under independence. Pooled: rho(L) = sum_i sum_t e_i(t+L) u_i(t) / sqrt(sum_i |e_i|^2 sum_i |u_i|^2),
+    each drop demeaned on its own. Both series are coloured (held commands, slow residuals), so each drop's
+    variance is Bartlett's sum_k rho_e(k) rho_u(k) / n_i (floored at 1 / n_i), and the pooled one their mean
+    weighted by each drop's share |e_i|^2 |u_i|^2 of the product. One drop gives the per-drop test.
+
+    Returns ``rho`` (at the lag of largest magnitude), ``lag`` (samples), ``band99``, ``explained`` (|rho| times
+    the pooled residual RMS: the size of the input-driven part), ``drops`` (those whose input varies) and
+    ``same_sign`` (of those, how many correlate with the pooled sign at that lag)."""
+    num = np.zeros(max_lag + 1)
+    ee = np.zeros(max_lag + 1)
+    var_w, uu, e_all, n_ok, own = 0.0, 0.0, 0.0, 0, []
+    for e, u in pairs:
+        ok = np.isfinite(e)
+        if not ok.any():
             continue
-        vals = [np.sum(e[lag:] * u[:n - lag]) / (np.sqrt(np.sum(e[lag:] ** 2)) * su + 1e-30) for lag in lags]
-        best[name] = float(max(vals, key=abs))
-        var = (1.0 + 2.0 * np.sum(rho_e[1:] * _acf(u, kmax)[1:])) / ok.sum()
-        band[name] = float(2.58 * math.sqrt(max(var, 1.0 / ok.sum())))
-        explained[name] = abs(best[name]) * rms
-    return {"max_by_input": best, "band99_by_input": band, "explained_by_input": explained}
+        e = np.where(ok, e - np.nanmean(e), 0.0)
+        u = u - u.mean()
+        su2, se2 = float(np.dot(u, u)), float(np.dot(e, e))
+        n_ok += int(ok.sum())
+        e_all += se2
+        if su2 == 0.0:
+            continue
+        n = len(e)
+        lags = np.arange(min(max_lag, n - 1) + 1)
+        s = np.array([np.dot(e[lag:], u[:n - lag]) for lag in lags])
+        num[lags] += s
+        ee[lags] += [np.dot(e[lag:], e[lag:]) for lag in lags]
+        uu += su2
+        kmax = min(n - 1, int(60.0 / GRID_DT))
+        var = (1.0 + 2.0 * np.sum(_acf(e, kmax)[1:] * _acf(u, kmax)[1:])) / ok.sum()
+        var_w += se2 * su2 * max(var, 1.0 / ok.sum())
+        own.append(s)
+    if not own or e_all == 0.0:
+        return {"rho": 0.0, "lag": 0, "band99": 1.0, "explained": 0.0, "drops": len(own), "same_sign": 0}
+    rho = num / (np.sqrt(ee * uu) + 1e-30)
+    best = int(np.argmax(np.abs(rho)))
+    sign = math.copysign(1.0, rho[best])
+    return {"rho": float(rho[best]), "lag": best, "band99": float(2.58 * math.sqrt(var_w / (e_all * uu))),
+            "explained": float(abs(rho[best]) * math.sqrt(e_all / n_ok)), "drops": len(own),
+            "same_sign": sum(int(len(s) > best and s[best] * sign > 0) for s in own)}
+
+
+def command_xcorr(flight: Flight, e: np.ndarray, max_lag_s: float = 20.0) -> dict:
+    """Per input of :func:`command_inputs`, the largest cross-correlation of one drop's residual with it at lags
+    0..``max_lag_s`` and its 99 % band (:func:`pooled_xcorr` of the one drop)."""
+    out = {name: pooled_xcorr([(e, u)], int(max_lag_s / GRID_DT)) for name, u in command_inputs(flight).items()}
+    return {"max_by_input": {k: v["rho"] for k, v in out.items()},
+            "band99_by_input": {k: v["band99"] for k, v in out.items()},
+            "explained_by_input": {k: v["explained"] for k, v in out.items()}}
 
 
 def _acf(x: np.ndarray, kmax: int) -> np.ndarray:
