@@ -428,7 +428,8 @@ def remaining_structure(tests: list[dict], pooled: dict) -> list[str]:
                     and x["same_sign"] >= math.ceil(0.5 * x["drops"])):
                 found.append(f"{ch} residual follows {name} over the {x['drops']} controlled drops (pooled "
                              f"cross-correlation {x['rho']:+.2f} at {x['lag_s']:.1f} s, "
-                             f"{abs(x['rho']) / x['band99']:.1f} times its 99 % band, {x['explained']:.3g}; the "
+                             f"{abs(x['rho']) / x['band99']:.1f} times its 99 % band, input-driven part "
+                             f"{x['explained']:.3g} {'m/s' if ch == 'vz' else 'rad/s'}; the "
                              f"same sign in {x['same_sign']} of {x['drops']})")
     hits: dict[str, list[str]] = {}
     tested: dict[str, int] = {}
