@@ -32,6 +32,8 @@ def test_one_drop_gives_the_normalized_cross_correlation_at_each_lag():
     assert x["lag"] == best == 7
     assert np.isclose(x["rho"], direct[best], rtol=1e-12)
     assert x["drops"] == x["same_sign"] == 1
+    held = pooled_xcorr([(e, u), (_red(rng), np.ones(N))], 20)  # a drop whose input never moves says nothing
+    assert held == x
 
 
 def test_the_pooled_band_holds_an_independent_residual_99_percent_of_the_time():

@@ -245,8 +245,8 @@ def pooled_xcorr(pairs: list[tuple[np.ndarray, np.ndarray]], max_lag: int) -> di
     weighted by each drop's share |e_i|^2 |u_i|^2 of the product. One drop gives the per-drop test.
 
     Returns ``rho`` (at the lag of largest magnitude), ``lag`` (samples), ``band99``, ``explained`` (|rho| times
-    the pooled residual RMS: the size of the input-driven part), ``drops`` (those whose input varies) and
-    ``same_sign`` (of those, how many correlate with the pooled sign at that lag)."""
+    the residual RMS: the size of the input-driven part), ``drops`` (those whose input varies, the only ones
+    counted) and ``same_sign`` (of those, how many correlate with the pooled sign at that lag)."""
     num = np.zeros(max_lag + 1)
     ee = np.zeros(max_lag + 1)
     var_w, uu, e_all, n_ok, own = 0.0, 0.0, 0.0, 0, []
@@ -257,10 +257,10 @@ def pooled_xcorr(pairs: list[tuple[np.ndarray, np.ndarray]], max_lag: int) -> di
         e = np.where(ok, e - np.nanmean(e), 0.0)
         u = u - u.mean()
         su2, se2 = float(np.dot(u, u)), float(np.dot(e, e))
+        if su2 == 0.0:  # the input is held all drop: it says nothing
+            continue
         n_ok += int(ok.sum())
         e_all += se2
-        if su2 == 0.0:
-            continue
         n = len(e)
         lags = np.arange(min(max_lag, n - 1) + 1)
         s = np.array([np.dot(e[lag:], u[:n - lag]) for lag in lags])
