@@ -1,6 +1,7 @@
 """chute sysid: the loader's checks, the replay, the IMU clock, and the whole loop on small campaigns."""
 
 import json
+import math
 import shutil
 
 import numpy as np
@@ -13,7 +14,14 @@ from chute_env.effects import EFFECTS, parse_effect
 from chute_env.scenario import load_scenario
 from chute_env.synth import SensorConfig, write_campaign, write_synthetic_drop
 from chute_env.sysid import flight
-from chute_env.sysid.compatibility import estimate_gps_latency, estimate_imu_offset
+from chute_env.sysid.compatibility import (
+    HOMOGENEITY_P,
+    SYSTEMATIC_S,
+    TimeShift,
+    campaign_imu_offset,
+    estimate_gps_latency,
+    estimate_imu_offset,
+)
 from chute_env.sysid.flight import FlightDataError, load_flight
 from chute_env.sysid.pipeline import not_distinguished, run_sysid
 from chute_env.sysid.replay import AERO, replay
@@ -160,12 +168,14 @@ def test_replay_of_a_clean_drop_reproduces_it(tmp_path):
     assert np.sqrt(np.mean((o.lbar[:n] - f.lbar[:n]) ** 2)) < 0.02
 
 
-@pytest.mark.parametrize("offset", [0.12, -0.4])
+@pytest.mark.parametrize("offset", [0.12, -0.4, 0.0])
 def test_imu_clock_offset_is_recovered(tmp_path, offset):
     """On each of nine excited drops (seeds 1-9) the IMU clock offset comes back within 0.08 s, applied only where it
     is more than 3 standard errors from zero, and so on most of them (the larger offset on all but one). The stated
-    error is small: over these 18 estimates the errors' RMS is about 1.5 of it, the largest 2.8."""
-    applied = 0
+    error is small: over these 18 estimates the errors' RMS is about 1.5 of it, the largest 2.8. Judged as one
+    campaign, the nine agree, and their mean, within 0.03 s of the truth, aligns every drop; with no offset it is
+    not applied anywhere."""
+    estimates = []
     for seed in range(1, 10):
         write_synthetic_drop(tmp_path / f"d{seed}", SCENARIO, make_controller("excite"), "excite", seed,
                              sensors=SensorConfig(imu_time_offset_s=offset))
@@ -175,8 +185,42 @@ def test_imu_clock_offset_is_recovered(tmp_path, offset):
         assert est.corr > 0.85 and est.se_s > 0.0
         assert est.value_s == pytest.approx(offset, abs=0.08)
         assert est.applied == (abs(est.value_s) > 3.0 * est.se_s)
-        applied += est.applied
-    assert applied >= (8 if offset == -0.4 else 6)  # measured: 8 and 6 of 9
+        estimates.append(est)
+    applied = sum(e.applied for e in estimates)
+    if offset:
+        assert applied >= (8 if offset == -0.4 else 6)  # measured: 8 and 6 of 9
+    pooled, campaign = campaign_imu_offset(estimates)
+    assert campaign["drops"] == 9 and campaign["chi2_p"] >= HOMOGENEITY_P
+    assert campaign["value_s"] == pytest.approx(offset, abs=0.03)
+    assert campaign["applied"] == bool(offset)
+    for own, got in zip(estimates, pooled, strict=True):
+        if own.applied or not offset:
+            assert got == own
+        else:
+            assert got.applied and got.pooled_from == 9 and got.value_s == campaign["value_s"]
+            assert f"its own {own.value_s:+.3f}" in got.reason
+
+
+def test_a_campaign_imu_clock_is_applied_only_where_the_drops_agree_and_it_is_significant():
+    """The pooling rule on stated estimates: a drop's own significant estimate is kept, an insignificant one that
+    agrees takes the campaign's mean, one whose alignment is poor or that has none is left alone; drops that
+    disagree (two clocks, not one) pool nothing; the mean's error never falls below the systematic floor."""
+    own = TimeShift(0.125, 0.01, 0.99, True)
+    weak = TimeShift(0.10, 0.06, 0.95, False, "not significant")
+    poor = TimeShift(0.12, 0.02, 0.80, False, "alignment correlation 0.80 < 0.85")
+    none = TimeShift(0.0, math.inf, 0.0, False, "no riser activity")
+    out, camp = campaign_imu_offset([own, weak, poor, none, own])
+    assert camp["drops"] == 3 and camp["applied"]
+    assert camp["se_s"] >= SYSTEMATIC_S and camp["value_s"] == pytest.approx(0.1247, abs=1e-4)
+    assert out[0] is own and out[2] is poor and out[3] is none
+    assert out[1].applied and out[1].value_s == camp["value_s"] and out[1].pooled_from == 3
+    # two clocks: a significant +0.125 and a significant -0.2 cannot be one offset
+    out, camp = campaign_imu_offset([own, TimeShift(-0.2, 0.01, 0.99, True), weak])
+    assert camp["chi2_p"] < HOMOGENEITY_P and not camp["applied"] and not out[2].applied
+    # a campaign mean inside 3 of its errors of zero is not applied
+    out, camp = campaign_imu_offset([TimeShift(0.02, 0.01, 0.99, False), TimeShift(0.03, 0.02, 0.99, False)])
+    assert not camp["applied"] and not any(e.applied for e in out)
+    assert campaign_imu_offset([weak, none]) == ([weak, none], None)
 
 
 @pytest.mark.parametrize("latency", [0.0, 0.4])

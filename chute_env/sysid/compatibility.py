@@ -18,15 +18,23 @@ Each estimate carries a delete-one-segment jackknife standard error (the flight 
 lag re-estimated with each piece left out), and the significance rule is one sentence: **a time shift is applied
 only when its alignment correlation is at least ``MIN_CORR`` and it differs from zero by more than ``Z_APPLY``
 standard errors**; otherwise it is reported and left alone.
+
+One IMU rides every drop of a campaign, so its clock is judged over the campaign as well
+(:func:`campaign_imu_offset`): where the drops' estimates agree (a chi-squared homogeneity test), their weighted
+mean is the campaign's offset, and a drop whose own estimate is not significant but agrees with a significant
+campaign offset is aligned by it. A drop left on an IMU clock that is off by its offset would also have the
+offset read as GPS latency against that clock, and applied (seed 7942, 0.3 of the MIL-spec level: +0.108 +- 0.102
+s left alone, then a -0.118 +- 0.038 s GPS "latency" removed from a GPS that had none).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy import stats
 
 from chute_env.sysid.flight import GRID_DT, HIGHPASS_S, Flight, highpass, payload_arm_u
 
@@ -39,18 +47,26 @@ MIN_CORR = 0.85  # chosen on development seeds 100-105 (uncontrolled drops' swin
 MAX_LAG_S = 2.0
 LAG_STEP_S = 0.01
 SWING_HIGHPASS_S = 20.0  # s: keeps the 9-s pendulum, drops the drift with the wind
+HOMOGENEITY_P = 0.01  # the drops' IMU clock estimates are pooled unless their chi-squared spread is this unlikely
+# The reference yaw rate's own error does not average out over a campaign's drops: with no offset, the campaign
+# means of development seeds 7960-7979 (0.3 of the MIL-spec level) scattered 0.018 s RMS about -0.010 s against a
+# median stated error of 0.011 s; the floor is the quadrature difference.
+SYSTEMATIC_S = 0.015
 
 
 @dataclass(frozen=True)
 class TimeShift:
     """One sensor clock estimate: ``value_s`` (s), its jackknife ``se_s``, the alignment correlation, and whether
-    it was applied (the module's significance rule); ``reason`` says why not when it was not."""
+    it was applied (the module's significance rule); ``reason`` says why not when it was not. ``pooled_from``: 0
+    for the drop's own estimate, else the number of drops whose estimates gave the campaign's value applied here
+    (:func:`campaign_imu_offset`; ``reason`` then holds the drop's own)."""
 
     value_s: float
     se_s: float
     corr: float
     applied: bool
     reason: str = ""
+    pooled_from: int = 0
 
     def to_json(self) -> dict:
         """The fields, with ``se_s`` null when nothing was estimated (JSON has no infinity)."""
@@ -165,3 +181,39 @@ def estimate_imu_offset(flight: Flight, out: ReplayOutput) -> TimeShift:
         r_ref = out.rates_b[:n, 2]
     d, se, corr = lag_estimate(rate_spl[2], highpass(r_ref), flight.t[:n])
     return judge(d, se, corr)
+
+
+def campaign_imu_offset(estimates: list[TimeShift]) -> tuple[list[TimeShift], dict | None]:
+    """The IMU clock over a campaign's drops (one IMU, one clock offset): the drops' own estimates
+    (:func:`estimate_imu_offset`), with the campaign's applied where a drop's own is not significant, and the
+    campaign estimate (None when fewer than two drops have one).
+
+    Pooled are the estimates that pass the correlation half of the rule (their alignment is a yaw-rate match);
+    their inverse-variance weighted mean is the campaign's offset, its standard error scaled up by the Birge ratio
+    sqrt(chi^2 / dof) when the spread exceeds the stated errors (the jackknife's are about 1.5 times too small,
+    test_imu_clock_offset_is_recovered) and combined with the reference's systematic error ``SYSTEMATIC_S``,
+    which more drops do not reduce. The campaign's offset is applied to such a drop only when the estimates
+    are homogeneous (chi-squared p at least ``HOMOGENEITY_P``: one clock, not several) and the mean passes the
+    module's rule; a drop without an estimate of its own (no riser activity) is left alone, since nothing in it
+    tests that it shares the clock."""
+    pool = [i for i, e in enumerate(estimates) if math.isfinite(e.se_s) and e.corr >= MIN_CORR]
+    if len(pool) < 2:
+        return list(estimates), None
+    x = np.array([estimates[i].value_s for i in pool])
+    w = 1.0 / np.array([estimates[i].se_s for i in pool]) ** 2
+    mean = float(np.sum(w * x) / np.sum(w))
+    chi2 = float(np.sum(w * (x - mean) ** 2))
+    dof = len(pool) - 1
+    p = float(stats.chi2.sf(chi2, dof))
+    se = math.sqrt(max(1.0, chi2 / dof) / float(np.sum(w)) + SYSTEMATIC_S**2)
+    applies = p >= HOMOGENEITY_P and abs(mean) > Z_APPLY * se
+    campaign = {"value_s": mean, "se_s": se, "drops": len(pool), "chi2_p": p, "applied": applies}
+    out = list(estimates)
+    if applies:
+        for i in pool:
+            e = estimates[i]
+            if not e.applied:
+                out[i] = replace(e, value_s=mean, se_s=se, applied=True, pooled_from=len(pool),
+                                 reason=f"its own {e.value_s:+.3f} +- {e.se_s:.3f} s not significant; the campaign's "
+                                        f"from {len(pool)} drops (chi-squared p {p:.2f})")
+    return out, campaign

@@ -40,7 +40,7 @@ from chute_env.effects import EFFECTS, load_effect_module
 from chute_env.sysid import filter_error as fe
 from chute_env.sysid import fit as fitmod
 from chute_env.sysid.candidates import NOT_FITTED, library_candidates
-from chute_env.sysid.compatibility import estimate_gps_latency, estimate_imu_offset
+from chute_env.sysid.compatibility import campaign_imu_offset, estimate_gps_latency, estimate_imu_offset
 from chute_env.sysid.fit import Dataset, Structure, Term
 from chute_env.sysid.flight import GRID_DT, HIGHPASS_S, Flight, FlightDataError, load_flight
 from chute_env.sysid.gust_swing import gust_swing
@@ -104,15 +104,17 @@ class Split:
     by_time: bool
 
 
-def align_clocks(flights: list[Flight]) -> dict[str, dict]:
+def align_clocks(flights: list[Flight]) -> tuple[dict[str, dict], dict | None]:
     """Estimate each drop's sensor clocks (:mod:`chute_env.sysid.compatibility`) and apply the significant ones:
-    first the IMU clock against telemetry (against a nominal replay; controlled drops only), then the GPS latency
-    against the IMU clock so aligned. Returns {drop: {"imu_clock": TimeShift, "gps_latency": TimeShift}}."""
+    first the IMU clock against telemetry (against a nominal replay; controlled drops only; the campaign's offset
+    where a drop's own is not significant, :func:`campaign_imu_offset`), then the GPS latency against the IMU
+    clock so aligned. Returns ({drop: {"imu_clock": TimeShift, "gps_latency": TimeShift}}, the campaign's IMU
+    clock estimate or None)."""
     outs = replay(flights, [(i, ((AERO, AERO.values({k: getattr(f.system.aero, k) for k in AERO.params})),))
                             for i, f in enumerate(flights)])
+    imus, campaign = campaign_imu_offset([estimate_imu_offset(f, o) for f, o in zip(flights, outs, strict=True)])
     found = {}
-    for f, o in zip(flights, outs, strict=True):
-        imu = estimate_imu_offset(f, o)
+    for f, o, imu in zip(flights, outs, imus, strict=True):
         if imu.applied:
             f.shift_imu(imu.value_s)
         gps = estimate_gps_latency(f, o)
@@ -120,14 +122,14 @@ def align_clocks(flights: list[Flight]) -> dict[str, dict]:
             f.shift_gps(gps.value_s)
         for what, est in (("IMU clock ahead of telemetry", imu), ("GPS latency behind the IMU", gps)):
             if est.applied:
-                f.notes.append(f"{what}: {est.value_s:+.3f} +- {est.se_s:.3f} s (correlation {est.corr:.2f}); "
-                               "removed")
+                f.notes.append(f"{what}: {est.value_s:+.3f} +- {est.se_s:.3f} s (correlation {est.corr:.2f}"
+                               + (f"; {est.reason}" if est.pooled_from else "") + "); removed")
             elif math.isfinite(est.se_s):
                 f.notes.append(f"{what}: {est.value_s:+.3f} +- {est.se_s:.3f} s not applied ({est.reason})")
             else:
                 f.notes.append(f"{what}: not estimated ({est.reason})")
         found[f.name] = {"imu_clock": imu, "gps_latency": gps}
-    return found
+    return found, campaign
 
 
 def split(flights: list[Flight]) -> Split:
@@ -727,7 +729,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         return parallel_map(executor, fn, arglists, effect_modules)
 
     flights = run_many(_load_named, [(p,) for p in logs])
-    clocks = align_clocks(flights)
+    clocks, imu_campaign = align_clocks(flights)
     sp = split(flights)
     say(f"{len(flights)} drops: fitting on {sp.fit_names}, held out {sp.heldout_names}"
         + (" (held-out time)" if sp.by_time else ""))
@@ -789,6 +791,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "imu_time_offset_s": {f.name: f.imu_offset_s for f in flights},
         "gps_latency_s": {f.name: f.gps_latency_s for f in flights},
         "time_shifts": {name: {k: v.to_json() for k, v in c.items()} for name, c in clocks.items()},
+        "imu_clock_campaign": imu_campaign,
         "temperature": _temperature_report(flights),
         "gust_swing": swing,
         "baseline": {"steps": steps, "factors": baseline.terms[0].values},
