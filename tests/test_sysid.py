@@ -711,3 +711,21 @@ def test_study_counts_a_campaign_the_loader_refused_as_a_run_that_named_nothing(
     row = summarize([done, refused]).splitlines()[2].split("|")
     assert [c.strip() for c in row[1:4]] == ["vertical_air", "2", "1"] and row[-2].strip() == "1"
     assert summarize([refused]).splitlines()[2].split("|")[-2].strip() == "1"
+
+
+def test_clock_study_counts_applications_against_the_truth():
+    """eval.clock_study on one small campaign (one uncontrolled drop, two excited): every drop is counted once per
+    clock and kind, an applied value's error is measured against the truth, and a bad argument is refused."""
+    from chute_env.eval.clock_study import campaign_clocks, main, summarize
+
+    rows = campaign_clocks(8031, 0.3, 0.12, 0.0, drops=3, uncontrolled=1)
+    assert [r["controlled"] for r in rows] == [False, True, True]
+    s = summarize(rows, {"imu_clock": 0.12, "gps_latency": 0.0})
+    assert s["imu_clock_excited"]["drops"] == 2 and s["imu_clock_uncontrolled"]["drops"] == 1
+    assert s["imu_clock_uncontrolled"]["applied"] == 0  # no riser activity, no estimate, never applied
+    applied = [r["imu_clock"]["value_s"] for r in rows if r["imu_clock"]["applied"]]
+    assert s["imu_clock_excited"]["applied"] == len(applied)
+    if applied:
+        assert s["imu_clock_excited"]["error_max_s"] == pytest.approx(max(abs(v - 0.12) for v in applied))
+    with pytest.raises(SystemExit):
+        main(["--gps-latency", "-1"])
