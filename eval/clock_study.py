@@ -65,7 +65,8 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true", help="print the per-drop rows and the summary as JSON")
     args = ap.parse_args(argv)
     ranges = (("--imu-offset", args.imu_offset, -2.0, 2.0), ("--gps-latency", args.gps_latency, 0.0, 2.0),
-              ("--turbulence", args.turbulence, 0.0, 5.0), ("--campaigns", args.campaigns, 1, 10000))
+              ("--turbulence", args.turbulence, 0.0, 5.0), ("--campaigns", args.campaigns, 1, 10000),
+              ("--first-seed", args.first_seed, 0, 2**31 // 10 - 10000))
     for name, v, lo, hi in ranges:
         if not (math.isfinite(v) and lo <= v <= hi):
             ap.error(f"{name} {v}: allowed {lo}-{hi}")
