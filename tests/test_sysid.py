@@ -201,10 +201,11 @@ def test_imu_clock_offset_is_recovered(tmp_path, offset):
             assert f"its own {own.value_s:+.3f}" in got.reason
 
 
-def test_a_campaign_imu_clock_is_applied_only_where_the_drops_agree_and_it_is_significant():
-    """The pooling rule on stated estimates: a drop's own significant estimate is kept, an insignificant one that
-    agrees takes the campaign's mean, one whose alignment is poor or that has none is left alone; drops that
-    disagree (two clocks, not one) pool nothing; the mean's error never falls below the systematic floor."""
+def test_a_campaign_imu_clock_is_applied_where_the_drops_agree_unless_a_drop_contradicts_it():
+    """The pooling rule on stated estimates: a drop's own significant estimate is kept; an insignificant one, one
+    whose alignment is too weak to be pooled and one with none take the campaign's mean, unless its own
+    contradicts it; drops that disagree (two clocks, not one) pool nothing; the mean's error never falls below the
+    systematic floor."""
     own = TimeShift(0.125, 0.01, 0.99, True)
     weak = TimeShift(0.10, 0.06, 0.95, False, "not significant")
     poor = TimeShift(0.12, 0.02, 0.80, False, "alignment correlation 0.80 < 0.85")
@@ -212,8 +213,12 @@ def test_a_campaign_imu_clock_is_applied_only_where_the_drops_agree_and_it_is_si
     out, camp = campaign_imu_offset([own, weak, poor, none, own])
     assert camp["drops"] == 3 and camp["applied"]
     assert camp["se_s"] >= SYSTEMATIC_S and camp["value_s"] == pytest.approx(0.1247, abs=1e-4)
-    assert out[0] is own and out[2] is poor and out[3] is none
-    assert out[1].applied and out[1].value_s == camp["value_s"] and out[1].pooled_from == 3
+    assert out[0] is own and out[4] is own
+    for got in out[1:4]:
+        assert got.applied and got.value_s == camp["value_s"] and got.pooled_from == 3
+    assert out[3].reason.startswith("none of its own (no riser activity)")
+    odd = TimeShift(-0.1, 0.02, 0.80, False, "alignment correlation 0.80 < 0.85")  # contradicts: its own stands
+    assert campaign_imu_offset([own, weak, odd])[0][2] is odd
     # two clocks: a significant +0.125 and a significant -0.2 cannot be one offset
     out, camp = campaign_imu_offset([own, TimeShift(-0.2, 0.01, 0.99, True), weak])
     assert camp["chi2_p"] < HOMOGENEITY_P and not camp["applied"] and not out[2].applied
@@ -722,7 +727,8 @@ def test_clock_study_counts_applications_against_the_truth():
     assert [r["controlled"] for r in rows] == [False, True, True]
     s = summarize(rows, {"imu_clock": 0.12, "gps_latency": 0.0})
     assert s["imu_clock_excited"]["drops"] == 2 and s["imu_clock_uncontrolled"]["drops"] == 1
-    assert s["imu_clock_uncontrolled"]["applied"] == 0  # no riser activity, no estimate, never applied
+    # no riser activity, no estimate of its own: the campaign's offset where it applies
+    assert s["imu_clock_uncontrolled"]["applied"] == int(rows[0]["imu_clock"]["pooled_from"] > 0)
     applied = [r["imu_clock"]["value_s"] for r in rows if r["imu_clock"]["applied"]]
     assert s["imu_clock_excited"]["applied"] == len(applied)
     if applied:

@@ -21,10 +21,10 @@ standard errors**; otherwise it is reported and left alone.
 
 One IMU rides every drop of a campaign, so its clock is judged over the campaign as well
 (:func:`campaign_imu_offset`): where the drops' estimates agree (a chi-squared homogeneity test), their weighted
-mean is the campaign's offset, and a drop whose own estimate is not significant but agrees with a significant
-campaign offset is aligned by it. A drop left on an IMU clock that is off by its offset would also have the
-offset read as GPS latency against that clock, and applied (seed 7942, 0.3 of the MIL-spec level: +0.108 +- 0.102
-s left alone, then a -0.118 +- 0.038 s GPS "latency" removed from a GPS that had none).
+mean is the campaign's offset, and a drop whose own estimate is not significant (or that has none) and does not
+contradict a significant campaign offset is aligned by it. A drop left on an IMU clock that is off by its offset
+would also have the offset read as GPS latency against that clock, and applied (seed 7942, 0.3 of the MIL-spec
+level: +0.108 +- 0.102 s left alone, then a -0.118 +- 0.038 s GPS "latency" removed from a GPS that had none).
 """
 
 from __future__ import annotations
@@ -192,10 +192,11 @@ def campaign_imu_offset(estimates: list[TimeShift]) -> tuple[list[TimeShift], di
     their inverse-variance weighted mean is the campaign's offset, its standard error scaled up by the Birge ratio
     sqrt(chi^2 / dof) when the spread exceeds the stated errors (the jackknife's are about 1.5 times too small,
     test_imu_clock_offset_is_recovered) and combined with the reference's systematic error ``SYSTEMATIC_S``,
-    which more drops do not reduce. The campaign's offset is applied to such a drop only when the estimates
-    are homogeneous (chi-squared p at least ``HOMOGENEITY_P``: one clock, not several) and the mean passes the
-    module's rule; a drop without an estimate of its own (no riser activity) is left alone, since nothing in it
-    tests that it shares the clock."""
+    which more drops do not reduce. The campaign's offset applies when the estimates are homogeneous
+    (chi-squared p at least ``HOMOGENEITY_P``: one clock, not several) and the mean passes the module's rule, to
+    every drop whose own estimate is not significant and does not contradict it by more than ``Z_APPLY`` combined
+    errors: those whose alignment was too weak to pool, and those without one (no riser activity), take the
+    campaign's clock too."""
     pool = [i for i, e in enumerate(estimates) if math.isfinite(e.se_s) and e.corr >= MIN_CORR]
     if len(pool) < 2:
         return list(estimates), None
@@ -210,10 +211,12 @@ def campaign_imu_offset(estimates: list[TimeShift]) -> tuple[list[TimeShift], di
     campaign = {"value_s": mean, "se_s": se, "drops": len(pool), "chi2_p": p, "applied": applies}
     out = list(estimates)
     if applies:
-        for i in pool:
-            e = estimates[i]
-            if not e.applied:
-                out[i] = replace(e, value_s=mean, se_s=se, applied=True, pooled_from=len(pool),
-                                 reason=f"its own {e.value_s:+.3f} +- {e.se_s:.3f} s not significant; the campaign's "
-                                        f"from {len(pool)} drops (chi-squared p {p:.2f})")
+        for i, e in enumerate(estimates):
+            finite = math.isfinite(e.se_s)
+            if e.applied or (finite and abs(e.value_s - mean) > Z_APPLY * math.hypot(e.se_s, se)):
+                continue  # its own significant estimate, or one that contradicts the campaign's, stands
+            own = f"its own {e.value_s:+.3f} +- {e.se_s:.3f} s not applied" if finite else "none of its own"
+            out[i] = replace(e, value_s=mean, se_s=se, applied=True, pooled_from=len(pool),
+                             reason=f"{own} ({e.reason}); the campaign's from {len(pool)} drops (chi-squared p "
+                                    f"{p:.2f})")
     return out, campaign

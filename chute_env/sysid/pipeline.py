@@ -106,10 +106,10 @@ class Split:
 
 def align_clocks(flights: list[Flight]) -> tuple[dict[str, dict], dict | None]:
     """Estimate each drop's sensor clocks (:mod:`chute_env.sysid.compatibility`) and apply the significant ones:
-    first the IMU clock against telemetry (against a nominal replay; controlled drops only; the campaign's offset
-    where a drop's own is not significant, :func:`campaign_imu_offset`), then the GPS latency against the IMU
-    clock so aligned. Returns ({drop: {"imu_clock": TimeShift, "gps_latency": TimeShift}}, the campaign's IMU
-    clock estimate or None)."""
+    first the IMU clock against telemetry (against a nominal replay, on the drops with riser activity; the
+    campaign's offset where a drop's own is not significant or there is none, :func:`campaign_imu_offset`), then
+    the GPS latency against the IMU clock so aligned. Returns ({drop: {"imu_clock": TimeShift, "gps_latency":
+    TimeShift}}, the campaign's IMU clock estimate or None)."""
     outs = replay(flights, [(i, ((AERO, AERO.values({k: getattr(f.system.aero, k) for k in AERO.params})),))
                             for i, f in enumerate(flights)])
     imus, campaign = campaign_imu_offset([estimate_imu_offset(f, o) for f, o in zip(flights, outs, strict=True)])
