@@ -720,18 +720,20 @@ def test_study_counts_a_campaign_the_loader_refused_as_a_run_that_named_nothing(
 
 def test_clock_study_counts_applications_against_the_truth():
     """eval.clock_study on one small campaign (one uncontrolled drop, two excited): every drop is counted once per
-    clock and kind, an applied value's error is measured against the truth, and a bad argument is refused."""
+    clock and kind, the uncontrolled drop (no estimate of its own) takes the campaign's offset, an applied value's
+    error is measured against the truth, and a bad argument is refused."""
     from chute_env.eval.clock_study import campaign_clocks, main, summarize
 
-    rows = campaign_clocks(8031, 0.3, 0.12, 0.0, drops=3, uncontrolled=1)
+    rows = campaign_clocks(8032, 0.3, 0.12, 0.0, drops=3, uncontrolled=1)
     assert [r["controlled"] for r in rows] == [False, True, True]
     s = summarize(rows, {"imu_clock": 0.12, "gps_latency": 0.0})
     assert s["imu_clock_excited"]["drops"] == 2 and s["imu_clock_uncontrolled"]["drops"] == 1
-    # no riser activity, no estimate of its own: the campaign's offset where it applies
-    assert s["imu_clock_uncontrolled"]["applied"] == int(rows[0]["imu_clock"]["pooled_from"] > 0)
+    unc = rows[0]["imu_clock"]
+    assert unc["applied"] and unc["pooled_from"] == 2 and unc["value_s"] == pytest.approx(0.12, abs=0.05)
+    assert s["imu_clock_uncontrolled"]["applied"] == 1
     applied = [r["imu_clock"]["value_s"] for r in rows if r["imu_clock"]["applied"]]
-    assert s["imu_clock_excited"]["applied"] == len(applied)
-    if applied:
-        assert s["imu_clock_excited"]["error_max_s"] == pytest.approx(max(abs(v - 0.12) for v in applied))
+    assert s["imu_clock_excited"]["applied"] + 1 == len(applied)
+    assert max(s[k]["error_max_s"] for k in ("imu_clock_excited", "imu_clock_uncontrolled")) == pytest.approx(
+        max(abs(v - 0.12) for v in applied))
     with pytest.raises(SystemExit):
         main(["--gps-latency", "-1"])
