@@ -34,7 +34,9 @@ TRAJECTORY_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "ya
 MAX_CLUSTER_CANOPIES = 8
 CLUSTER_COLUMNS = tuple(f"canopy{k}_{c}" for k in range(1, MAX_CLUSTER_CANOPIES + 1)
                         for c in ("x", "y", "z", "tension_n"))
-OPTIONAL_COLUMNS = ("wx", "wy", "wz", "phase", "force_n", "canopy_diameter_m") + CLUSTER_COLUMNS
+# Accelerometers (a measured log's IMU, on its clock): the specific force at the container, body {b} (m/s^2).
+ACCEL_COLUMNS = ("ax", "ay", "az")
+OPTIONAL_COLUMNS = ("wx", "wy", "wz", "phase", "force_n", "canopy_diameter_m") + ACCEL_COLUMNS + CLUSTER_COLUMNS
 PHASES = ("separation", "deployment", "inflation", "descent")  # the names of the phase column's codes 0-3
 HELD_COLUMNS = ("action", "phase")  # integer codes: held from their last change, never interpolated
 WIND_COLUMNS = ("z", "wx", "wy")
@@ -47,6 +49,7 @@ COLUMN_RANGES = {
     "yaw": (-math.pi - 1e-6, math.pi + 1e-6), "p": (-50.0, 50.0), "q": (-50.0, 50.0), "r": (-50.0, 50.0),
     "l1": (-0.01, 1.01), "l2": (-0.01, 1.01), "l3": (-0.01, 1.01), "l4": (-0.01, 1.01), "action": (0, 8),
     "wx": (-100.0, 100.0), "wy": (-100.0, 100.0), "wz": (-100.0, 100.0),
+    "ax": (-500.0, 500.0), "ay": (-500.0, 500.0), "az": (-500.0, 500.0),
     "phase": (0, 3), "force_n": (-1e7, 1e7), "canopy_diameter_m": (0.0, 200.0),
     "pressure_pa": (100.0, 120000.0), "temperature_k": (150.0, 350.0), "rh": (0.0, 1.05),
     **{c: ((0.0, 1e8) if c.endswith("tension_n") else (-1000.0, 30000.0) if c.endswith("_z") else (-1e6, 1e6))

@@ -1,9 +1,10 @@
 """Measured-like drop logs from the simulator (``chute synth-drop``): sensors, a dropsonde, hidden effects.
 
-The log looks like flight-test data: GPS position/velocity at a few Hz, IMU attitude and rates at tens of Hz with
-noise and bias and a constant time offset against the GPS, actuator telemetry, a coarse noisy dropsonde profile
-that differs from the true wind, and turbulence. The drop log records nothing about injected effects, the true
-wind or the sensor errors; those go to a separate ``truth.json`` that an identification pipeline must never read.
+The log looks like flight-test data: GPS position/velocity at a few Hz, IMU attitude, rates and specific force at
+tens of Hz with noise and bias and a constant time offset against the GPS, actuator telemetry, a coarse noisy
+dropsonde profile that differs from the true wind, and turbulence. The drop log records nothing about injected
+effects, the true wind or the sensor errors; those go to a separate ``truth.json`` that an identification pipeline
+must never read.
 """
 
 from __future__ import annotations
@@ -16,8 +17,10 @@ from gymnasium.utils import seeding
 from pydantic import Field
 
 from chute_env import __version__
-from chute_env.droplog import DROP_LOG_FOLDER, drop_log_texts, resample_at, write_drop_log_files
+from chute_env.atmosphere import G0
+from chute_env.droplog import ACCEL_COLUMNS, DROP_LOG_FOLDER, drop_log_texts, resample_at, write_drop_log_files
 from chute_env.fileio import replace_folder, write_file
+from chute_env.frames import euler_to_quat, r_ub_batch
 from chute_env.params import _Frozen
 from chute_env.rollout import run_scenario
 from chute_env.scenario import Scenario
@@ -36,6 +39,9 @@ class SensorConfig(_Frozen):
     attitude_bias_std_rad: float = Field(0.005, ge=0.0, le=0.2)
     rate_std_radps: float = Field(0.01, ge=0.0, le=1.0)
     rate_bias_std_radps: float = Field(0.002, ge=0.0, le=0.1)
+    accelerometers: bool = Field(True, description="the IMU logs its specific force (trajectory.csv ax, ay, az)")
+    accel_std_mps2: float = Field(0.05, ge=0.0, le=5.0)
+    accel_bias_std_mps2: float = Field(0.05, ge=0.0, le=5.0)
     imu_time_offset_s: float = Field(0.12, ge=-2.0, le=2.0, description="IMU clock ahead of GPS time")
     gps_latency_s: float = Field(0.0, ge=0.0, le=2.0, description="GPS fixes stamped this late (true time + latency)")
     actuator_rate_hz: float = Field(10.0, gt=0.0, le=100.0)
@@ -53,6 +59,17 @@ def _sample(truth: dict, rate_hz: float, offset_s: float = 0.0) -> tuple[np.ndar
     out = resample_at(truth, tk)
     del out["t"]
     return tk + offset_s, out
+
+
+def _specific_force_b(truth: dict) -> np.ndarray:
+    """(n, 3) specific force at the container in its body frame {b} (m/s^2): R_bu (dv/dt - g), the acceleration
+    differentiated (second-order central differences) from the recorded container velocity at the physics rate,
+    g = (0, 0, -G0) in ENU."""
+    vel = np.stack([truth[c] for c in ("vx", "vy", "vz")], axis=1)
+    acc = np.gradient(vel, truth["t"], axis=0)
+    acc[:, 2] += G0
+    r_ub = r_ub_batch(euler_to_quat(truth["roll"], truth["pitch"], truth["yaw"]).T)
+    return np.einsum("nji,nj->ni", r_ub, acc)
 
 
 def _sonde(setup, s: SensorConfig, rng, seed: int) -> dict:
@@ -95,6 +112,8 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
              "y": g["y"] + rng.normal(0, s.gps_horizontal_std_m, n),
              "z": g["z"] + rng.normal(0, s.gps_vertical_std_m, n),
              **{c: s.gps_velocity_scale * g[c] + rng.normal(0, s.gps_velocity_std_mps, n) for c in ("vx", "vy", "vz")}})
+    if s.accelerometers:
+        truth |= dict(zip(ACCEL_COLUMNS, _specific_force_b(truth).T, strict=True))
     ti, im = _sample(truth, s.imu_rate_hz, s.imu_time_offset_s)
     n = len(ti)
     att_bias = rng.normal(0, s.attitude_bias_std_rad, 3)
@@ -105,6 +124,14 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
         imu[c] = np.angle(np.exp(1j * v)) if c != "pitch" else np.clip(v, -np.pi / 2, np.pi / 2)
     for j, c in enumerate(("p", "q", "r")):
         imu[c] = im[c] + rate_bias[j] + rng.normal(0, s.rate_std_radps, n)
+    if s.accelerometers:  # their own generator: switching them on changes no other sensor's noise
+        arng = seeding.np_random(seed + 7_000_029)[0]
+        bias = arng.normal(0, s.accel_bias_std_mps2, 3)
+        true_accel_bias = bias.tolist()
+        for j, c in enumerate(ACCEL_COLUMNS):
+            imu[c] = im[c] + bias[j] + arng.normal(0, s.accel_std_mps2, n)
+    else:
+        true_accel_bias = None
     add(ti, imu)
     ta, act = _sample(truth, s.actuator_rate_hz)
     n = len(ta)
@@ -112,6 +139,7 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
              "action": act["action"]})
     times = np.array(sorted(rows))
     names = ("x", "y", "z", "vx", "vy", "vz", "roll", "pitch", "yaw", "p", "q", "r", "l1", "l2", "l3", "l4", "action")
+    names += ACCEL_COLUMNS if s.accelerometers else ()
     traj = {"t": times, **{c: np.array([rows[t].get(c, np.nan) for t in times]) for c in names}}
 
     setup = sim.setups[0]
@@ -122,7 +150,8 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
     true = {"effects": [{"name": e.name, "params": v} for e, v in effects], "seed": seed, "sensors": s.model_dump(),
             "imu_time_offset_s": s.imu_time_offset_s, "gps_latency_s": s.gps_latency_s,
             "attitude_bias_rad": att_bias.tolist(),
-            "rate_bias_radps": rate_bias.tolist(), "temperature_offset_k": setup.temperature_offset_k,
+            "rate_bias_radps": rate_bias.tolist(),
+            "accel_bias_mps2": true_accel_bias, "temperature_offset_k": setup.temperature_offset_k,
             "thermals": None if setup.thermals is None else np.asarray(setup.thermals).tolist(),
             "true_mean_wind": {"z": zt.tolist(), "wx": wt[:, 0].tolist(), "wy": wt[:, 1].tolist()},
             "summary": summary}

@@ -3,6 +3,7 @@
 import json
 import math
 import shutil
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -21,6 +22,7 @@ from chute_env.sysid.compatibility import (
     campaign_imu_offset,
     estimate_gps_latency,
     estimate_imu_offset,
+    gps_against_telemetry,
 )
 from chute_env.sysid.flight import FlightDataError, load_flight
 from chute_env.sysid.pipeline import not_distinguished, run_sysid
@@ -228,20 +230,91 @@ def test_a_campaign_imu_clock_is_applied_where_the_drops_agree_unless_a_drop_con
     assert campaign_imu_offset([weak, none]) == ([weak, none], None)
 
 
+@pytest.mark.parametrize("accelerometers", [True, False])
 @pytest.mark.parametrize("latency", [0.0, 0.4])
-def test_gps_latency_is_found_against_the_imu_and_applied_only_when_significant(tmp_path, latency):
-    """The swing the IMU sees against the GPS velocity: a 0.4 s latency is found (within its error) and applied;
-    none is left alone rather than applied as a small number."""
+def test_gps_latency_is_found_against_the_imu_and_applied_only_when_significant(tmp_path, latency, accelerometers):
+    """The GPS velocity against what the IMU sees (its accelerometers integrated where it has them, the swing its
+    rates give otherwise): a 0.4 s latency is found (within its error) and applied; none is left alone rather than
+    applied as a small number. The accelerometers see the whole motion, so their alignment is much the tighter."""
     write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 8,
-                         sensors=SensorConfig(imu_time_offset_s=0.0, gps_latency_s=latency))
+                         sensors=SensorConfig(imu_time_offset_s=0.0, gps_latency_s=latency,
+                                              accelerometers=accelerometers))
     f = load_flight(tmp_path / "d")
+    assert f.has_accelerometers == accelerometers
     o = replay([f], [(0, ((AERO, AERO.values({})),))])[0]
     est = estimate_gps_latency(f, o)
-    assert est.corr > 0.85 and 0.0 < est.se_s < 0.15
-    assert abs(est.value_s - latency) < max(0.1, 3.0 * est.se_s)
+    if accelerometers:
+        assert est.reference == "accelerometers" and est.corr > 0.98 and 0.0 < est.se_s < 0.02
+        assert abs(est.value_s - latency) < 0.03
+    else:
+        assert est.reference == "swing and replay glide" and est.corr > 0.85 and 0.0 < est.se_s < 0.15
+        assert abs(est.value_s - latency) < max(0.1, 3.0 * est.se_s)
     assert est.applied == (latency > 0)
     if not est.applied:
         assert "not significant" in est.reason
+
+
+def test_accelerometers_integrate_to_the_gps_velocity(tmp_path):
+    """Kinematic consistency, an independent integrator: with perfect sensors the synthesized specific force,
+    turned by the attitude and with gravity added back, integrates to the container's velocity (the GPS's, up to
+    a constant) within centimetres a second over the descent; hanging in steady descent the accelerometers read
+    about G0 upwards, (0, 0, -G0) in {b}."""
+    perfect = SensorConfig(gps_horizontal_std_m=0.0, gps_vertical_std_m=0.0, gps_velocity_std_mps=0.0,
+                           attitude_std_rad=0.0, attitude_bias_std_rad=0.0, rate_std_radps=0.0,
+                           rate_bias_std_radps=0.0, accel_std_mps2=0.0, accel_bias_std_mps2=0.0,
+                           imu_time_offset_s=0.0)
+    write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 5, sensors=perfect)
+    f = load_flight(tmp_path / "d")
+    err = f.inertial_velocity() - f.vel_u
+    err -= err[0]
+    assert np.abs(err).max() < 0.05  # m/s; the velocity itself swings by metres a second
+    assert np.ptp(f.vel_u, axis=0).min() > 1.0
+    f_b = f._accel[1]
+    assert np.median(f_b[:, 2]) == pytest.approx(-9.80665, abs=0.3)
+    assert np.median(np.abs(f_b[:, :2])) < 1.0
+
+
+def test_accelerometers_in_g_are_refused_by_name(tmp_path):
+    """A log whose accelerometers are in g (1 where a descent gives 9.81 m/s^2) is refused, naming the columns,
+    the value and the allowed range; a log without them loads, with no accelerometers."""
+    write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 5)
+    path = tmp_path / "d" / "trajectory.csv"
+    lines = path.read_text().splitlines()
+    head = lines[0].split(",")
+    cols = [head.index(c) for c in ("ax", "ay", "az")]
+    out = [lines[0]]
+    for line in lines[1:]:
+        cells = line.split(",")
+        for c in cols:
+            if cells[c]:
+                cells[c] = repr(float(cells[c]) / 9.80665)
+        out.append(",".join(cells))
+    path.write_text("\n".join(out) + "\n")
+    with pytest.raises(FlightDataError, match=r"trajectory.csv: columns 'ax', 'ay', 'az': median specific force "
+                                              r"0.99\d* m/s\^2; allowed 4.9-14.7 "):
+        load_flight(tmp_path / "d")
+    path.write_text("\n".join(",".join(c for j, c in enumerate(line.split(",")) if j not in cols)
+                              for line in lines) + "\n")
+    assert not load_flight(tmp_path / "d").has_accelerometers
+
+
+def test_a_gps_latency_is_judged_against_the_telemetry_clock():
+    """The alignment measures the GPS behind the IMU; judged against the telemetry, the IMU clock's error is added:
+    an applied IMU offset's standard error, an unapplied one's distance from zero with its error, and with no IMU
+    estimate at all the latency is reported, not applied."""
+    gps = TimeShift(0.05, 0.006, 0.999, True, reference="accelerometers")
+    imu_applied = TimeShift(0.12, 0.02, 0.95, True)
+    got = gps_against_telemetry(gps, imu_applied)
+    assert got.se_s == pytest.approx(math.hypot(0.006, 0.02)) and not got.applied  # 0.05 < 3 x 0.021
+    assert got.alignment_se_s == 0.006 and got.reference == "accelerometers"
+    assert gps_against_telemetry(replace(gps, value_s=0.4), imu_applied).applied
+    left = TimeShift(0.03, 0.02, 0.95, False, "not significant")
+    assert gps_against_telemetry(gps, left).se_s == pytest.approx(math.sqrt(0.006**2 + 0.03**2 + 0.02**2))
+    none = TimeShift(0.0, math.inf, 0.0, False, "no riser activity")
+    got = gps_against_telemetry(replace(gps, value_s=0.4), none)
+    assert not got.applied and "no estimate against the telemetry" in got.reason
+    assert gps_against_telemetry(TimeShift(0.0, math.inf, 0.0, False, "no body rates"), imu_applied).reason == \
+        "no body rates"
 
 
 def test_list_effects_json_matches_the_library_and_takes_user_modules(capsys):

@@ -59,7 +59,10 @@ class TimeShift:
     """One sensor clock estimate: ``value_s`` (s), its jackknife ``se_s``, the alignment correlation, and whether
     it was applied (the module's significance rule); ``reason`` says why not when it was not. ``pooled_from``: 0
     for the drop's own estimate, else the number of drops whose estimates gave the campaign's value applied here
-    (:func:`campaign_imu_offset`; ``reason`` then holds the drop's own)."""
+    (:func:`campaign_imu_offset`; ``reason`` then holds the drop's own). ``reference``: what the sensor was
+    aligned against (a GPS latency: "accelerometers", "swing", "swing and replay glide"; an IMU clock: "");
+    ``alignment_se_s``: a GPS latency's alignment error alone, where ``se_s`` adds the IMU clock's
+    (:func:`gps_against_telemetry`)."""
 
     value_s: float
     se_s: float
@@ -67,6 +70,8 @@ class TimeShift:
     applied: bool
     reason: str = ""
     pooled_from: int = 0
+    reference: str = ""
+    alignment_se_s: float | None = None
 
     def to_json(self) -> dict:
         """The fields, with ``se_s`` null when nothing was estimated (JSON has no infinity)."""
@@ -138,11 +143,19 @@ def judge(value: float, se: float, corr: float) -> TimeShift:
 
 
 def estimate_gps_latency(flight: Flight, out: ReplayOutput | None = None) -> TimeShift:
-    """GPS latency against the IMU clock from the pendulum swing (module docstring), judged by the rule. With a
-    replay ``out`` on the telemetry clock, the confluence point's velocity (the glide the commands cause, which the
-    IMU cannot see) is taken from it and added to the reference."""
+    """GPS latency against the IMU clock, judged by the rule. With accelerometers, by kinematic consistency: the
+    GPS velocity against the velocity the IMU's specific force integrates to (:meth:`Flight.inertial_velocity`),
+    all three axes, both high-passed over ``SWING_HIGHPASS_S`` (which takes out the integration constant and the
+    biases' ramp). Model-free and whole: the swing, the gusts' push and the glide the commands cause are all in
+    both. Without them, from the pendulum swing (module docstring); with a replay ``out`` on the telemetry clock,
+    the confluence point's velocity (the glide the commands cause, which the IMU's rates cannot see) is taken
+    from it and added to the reference."""
+    if flight.has_accelerometers:
+        ref = flight.inertial_velocity()
+        shift = _latency(flight, ref, 3)
+        return replace(shift, reference="accelerometers")
     if not np.isfinite(flight.rates_b).all():
-        return TimeShift(0.0, math.inf, 0.0, False, "no body rates: the swing velocity needs them")
+        return TimeShift(0.0, math.inf, 0.0, False, "no body rates: the swing velocity needs them", reference="swing")
     z_pl = flight.z_payload_m
     ref = payload_arm_u(flight.euler, flight.rates_b, z_pl)[1][:, :2]
     if out is not None:
@@ -150,10 +163,40 @@ def estimate_gps_latency(flight: Flight, out: ReplayOutput | None = None) -> Tim
         glide = out.vel_u - payload_arm_u(out.euler, out.rates_b, z_pl)[1]
         ref[:n] += glide[:n, :2]
         ref = ref[:n]
-    ref = np.stack([highpass(ref[:, j], SWING_HIGHPASS_S) for j in range(2)], axis=1)
-    d, se, c = lag_estimate(lambda tt: flight.gps_velocity_at(tt)[:, :2], ref, flight.t[:len(ref)],
+    return replace(_latency(flight, ref, 2), reference="swing" if out is None else "swing and replay glide")
+
+
+def imu_clock_error_s(imu: TimeShift) -> float:
+    """How far the IMU clock may be off the telemetry's once ``imu`` is applied or not (s, one standard error):
+    applied, its standard error; left alone, its own estimate's distance from zero and error together
+    (hypot(value, se)); infinite where it has none."""
+    return imu.se_s if imu.applied else math.hypot(imu.value_s, imu.se_s)
+
+
+def gps_against_telemetry(gps: TimeShift, imu: TimeShift) -> TimeShift:
+    """The GPS latency judged against the telemetry clock, the clock of the commands a replay flies: the alignment
+    measures the GPS behind the IMU as it stands, so the IMU clock's own error (:func:`imu_clock_error_s`) is
+    added in quadrature to the alignment's before the rule. Where the IMU clock has no estimate at all (no riser
+    activity, no campaign offset), neither has the GPS against the telemetry: reported, not applied. ``se_s`` is
+    the combined error (the alignment's where not judged); ``alignment_se_s`` the alignment's alone."""
+    if not math.isfinite(gps.se_s):
+        return gps
+    se = math.hypot(gps.se_s, imu_clock_error_s(imu))
+    if not math.isfinite(se):
+        return replace(gps, applied=False, alignment_se_s=gps.se_s,
+                       reason=f"{gps.value_s:+.3f} +- {gps.se_s:.3f} s behind the IMU, whose clock has no estimate "
+                              f"against the telemetry: not judged")
+    return replace(judge(gps.value_s, se, gps.corr), reference=gps.reference, alignment_se_s=gps.se_s)
+
+
+def _latency(flight: Flight, ref: np.ndarray, axes: int) -> TimeShift:
+    """The lag that aligns the GPS velocity's first ``axes`` components with the velocity ``ref`` (n, axes) on the
+    grid, both high-passed over ``SWING_HIGHPASS_S``, judged by the rule."""
+    ref = np.stack([highpass(ref[:, j], SWING_HIGHPASS_S) for j in range(axes)], axis=1)
+    d, se, c = lag_estimate(lambda tt: flight.gps_velocity_at(tt)[:, :axes], ref, flight.t[:len(ref)],
                             highpass_s=SWING_HIGHPASS_S)
     return judge(d, se, c)
+
 
 def estimate_imu_offset(flight: Flight, out: ReplayOutput) -> TimeShift:
     """The IMU clock against GPS/telemetry time (IMU stamp = true time + offset), judged by the module's rule.

@@ -27,11 +27,12 @@ from pathlib import Path
 
 import numpy as np
 import scipy
-from scipy import stats
+from scipy import integrate, stats
 from scipy.interpolate import BSpline, make_smoothing_spline
 from scipy.ndimage import uniform_filter1d
 
-from chute_env.droplog import DropLog, DropLogError, read_drop_log
+from chute_env.atmosphere import G0
+from chute_env.droplog import ACCEL_COLUMNS, DropLog, DropLogError, read_drop_log
 from chute_env.frames import euler_to_quat, r_ub_batch
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.params import ConfigError, SystemParams, validate_model
@@ -79,6 +80,7 @@ class Flight:
     _imu_splines: tuple = ()
     _gps_splines: tuple = ()  # (position splines, velocity splines), x y z each
     _gps_raw: tuple = ()  # (fix times, positions (m, 3), velocities (m, 3) or None): the fixes as logged
+    _accel: tuple = ()  # (IMU stamp times, specific force (m, 3) in {b}, m/s^2) as logged; () without accelerometers
     gps_latency_s: float = 0.0
     temperature_source: str = "declared"  # "sonde": measured along the flight's altitudes (wind.csv temperature_k)
     temperature_offset_se_k: float | None = None  # its standard error (sonde only)
@@ -108,6 +110,22 @@ class Flight:
             self.yaw_rate_dot = rate_spl[2].derivative()(tt)
         self.imu_offset_s = offset_s
         return self
+
+    @property
+    def has_accelerometers(self) -> bool:
+        return bool(self._accel)
+
+    def inertial_velocity(self) -> np.ndarray:
+        """(n, 3) the container's velocity (m/s, ENU) on the grid from the accelerometers alone, up to a constant:
+        the specific force turned by the IMU attitude, R_ub f_b + (0, 0, -G0), integrated (trapezoid) at the IMU's
+        samples and read at the grid on the IMU clock as it stands (:meth:`shift_imu`). Model-free; its errors
+        (accelerometer and attitude biases) grow as a slow ramp."""
+        ti, f_b = self._accel
+        eul = np.stack([s(ti) for s in self._imu_splines[0]], axis=1)
+        acc = np.einsum("nij,nj->ni", r_ub_batch(euler_to_quat(eul[:, 0], eul[:, 1], eul[:, 2]).T), f_b)
+        acc[:, 2] -= G0
+        vel = integrate.cumulative_trapezoid(acc, ti, axis=0, initial=0.0)
+        return np.stack([np.interp(self.t + self.imu_offset_s, ti, vel[:, j]) for j in range(3)], axis=1)
 
     def gps_velocity_at(self, times) -> np.ndarray:
         """(n, 3) GPS velocity (m/s, ENU) from its spline at ``times`` on the GPS stamp clock."""
@@ -279,6 +297,7 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
     tg, pos_spl, vel_spl, raw = _gps_track(tr, tpath, notes)
     sonde, system, atm = _sonde_and_meta(log, path, pos_spl[2](tg), notes)
     ti, eul_spl, rate_spl = _imu(tr, tpath, notes)
+    accel = _accelerometers(tr, tpath, notes)
     check_plausible(tpath, tg, pos_spl, ti, eul_spl, rate_spl, system=system,
                     temperature_offset_k=float(atm.get("temperature_offset_k", 0.0)),
                     atmosphere=str(atm.get("model", "isa")))
@@ -299,7 +318,7 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
         temperature_levels=atm.get("temperature_levels"),
         imu_offset_s=0.0,
         notes=notes, _imu_splines=(eul_spl, rate_spl), _gps_splines=(pos_spl, vel_spl),
-        _gps_raw=raw,
+        _gps_raw=raw, _accel=accel,
     ).shift_imu(0.0)
 
 
@@ -410,6 +429,29 @@ def _imu(tr: dict, tpath: Path, notes: list[str]):
         return ti, eul_spl, None
     rates = np.stack([tr[c][imu] for c in ("p", "q", "r")], axis=1)
     return ti, eul_spl, _splines(ti, rates)
+
+
+ACCEL_G_RANGE = (0.5, 1.5)  # the median |specific force| of a descent, in G0: about 1 (a ~ 0 on average)
+
+
+def _accelerometers(tr: dict, tpath: Path, notes: list[str]) -> tuple:
+    """(IMU stamp times, specific force (m, 3)) of the rows that carry all three accelerometer columns, or () with
+    a note when the log has none or too few. A median magnitude far from G0 is a unit or frame error (a log in g,
+    or in another unit), refused by name."""
+    if not all(c in tr for c in ACCEL_COLUMNS):
+        return ()
+    f = np.stack([tr[c] for c in ACCEL_COLUMNS], axis=1)
+    rows = np.isfinite(f).all(axis=1)
+    if rows.sum() < 20:
+        notes.append(f"{tpath}: {int(rows.sum())} accelerometer samples; not used")
+        return ()
+    g = float(np.median(np.linalg.norm(f[rows], axis=1))) / G0
+    if not ACCEL_G_RANGE[0] <= g <= ACCEL_G_RANGE[1]:
+        lo, hi = (x * G0 for x in ACCEL_G_RANGE)
+        raise FlightDataError(f"{tpath}: columns 'ax', 'ay', 'az': median specific force {g * G0:.3g} m/s^2; "
+                              f"allowed {lo:.3g}-{hi:.3g} (a descent gives about {G0:.2f}): the accelerometers "
+                              f"must be logged in m/s^2")
+    return tr["t"][rows], f[rows]
 
 
 def _telemetry(tr: dict, grid: np.ndarray, tpath: Path, notes: list[str]) -> np.ndarray | None:

@@ -40,7 +40,12 @@ from chute_env.effects import EFFECTS, load_effect_module
 from chute_env.sysid import filter_error as fe
 from chute_env.sysid import fit as fitmod
 from chute_env.sysid.candidates import NOT_FITTED, library_candidates
-from chute_env.sysid.compatibility import campaign_imu_offset, estimate_gps_latency, estimate_imu_offset
+from chute_env.sysid.compatibility import (
+    campaign_imu_offset,
+    estimate_gps_latency,
+    estimate_imu_offset,
+    gps_against_telemetry,
+)
 from chute_env.sysid.fit import Dataset, Structure, Term
 from chute_env.sysid.flight import GRID_DT, HIGHPASS_S, Flight, FlightDataError, load_flight
 from chute_env.sysid.gust_swing import gust_swing
@@ -117,7 +122,7 @@ def align_clocks(flights: list[Flight]) -> tuple[dict[str, dict], dict | None]:
     for f, o, imu in zip(flights, outs, imus, strict=True):
         if imu.applied:
             f.shift_imu(imu.value_s)
-        gps = estimate_gps_latency(f, o)
+        gps = gps_against_telemetry(estimate_gps_latency(f, o), imu)
         if gps.applied:
             f.shift_gps(gps.value_s)
         for what, est in (("IMU clock ahead of telemetry", imu), ("GPS latency behind the IMU", gps)):
