@@ -162,8 +162,8 @@ def drop_log_as_ulog(log, path: Path) -> None:
                                   ("double", "altitude_msl_m"), ("float", "vel_n_m_s"), ("float", "vel_e_m_s"),
                                   ("float", "vel_d_m_s"), ("uint8_t", "fix_type")], gps),
         "vehicle_attitude": ([("uint64_t", "timestamp"), ("float[4]", "q")], np.column_stack([us[imu], q])),
-        "sensor_combined": ([("uint64_t", "timestamp"), ("float[3]", "gyro_rad")],
-                            np.column_stack([us[imu], tr["p"][imu], tr["q"][imu], tr["r"][imu]])),
+        "sensor_combined": ([("uint64_t", "timestamp"), ("float[3]", "gyro_rad"), ("float[3]", "accelerometer_m_s2")],
+                            np.column_stack([us[imu], tr["p"][imu], tr["q"][imu], tr["r"][imu], *accel(tr, imu)])),
         "actuator_outputs": ([("uint64_t", "timestamp"), ("float[4]", "output")], np.column_stack([us[act], pwm])),
     })
 
@@ -176,8 +176,17 @@ DF_FORMATS = {
 }
 
 
+def accel(tr: dict, rows) -> list[np.ndarray]:
+    """The log's accelerometer columns at ``rows`` (hanging level, (0, 0, -9.8), where it has none)."""
+    if "ax" in tr:
+        return [tr[c][rows] for c in ("ax", "ay", "az")]
+    n = len(tr["t"][rows])
+    return [np.zeros(n), np.zeros(n), np.full(n, -9.8)]
+
+
 def drop_log_as_dataflash(log, path: Path) -> None:
     tr = log.trajectory
+    acc = accel(tr, np.ones(len(tr["t"]), bool))
     g, lat, lon = geodetic(log, log.meta["drop_zone_elevation_m"])
     rows = []
     gi = 0
@@ -192,8 +201,8 @@ def drop_log_as_dataflash(log, path: Path) -> None:
             yaw = np.degrees(tr["yaw"][i]) % 360
             rows.append(("ATT", (us, 0.0, np.degrees(tr["roll"][i]), 0.0, np.degrees(tr["pitch"][i]), 0.0, yaw,
                                  0.0, 0.0, 0)))
-            rows.append(("IMU", (us, 0, tr["p"][i], tr["q"][i], tr["r"][i], 0.0, 0.0, -9.8, 0, 0, 25.0, 1, 1, 400,
-                                 400)))
+            rows.append(("IMU", (us, 0, tr["p"][i], tr["q"][i], tr["r"][i], *(a[i] for a in acc), 0, 0, 25.0, 1, 1,
+                                 400, 400)))
         if np.isfinite(tr["l1"][i]):
             pwm = [int(round(PWM[0] + (PWM[1] - PWM[0]) * tr[f"l{k}"][i])) for k in range(1, 5)]
             rows.append(("RCOU", (us, *pwm, *([1500] * 10))))
@@ -213,7 +222,8 @@ def drop_log_as_csv(log, path: Path) -> None:
     la[g], lo[g] = lat, lon
     cols = {"time_ms": (tr["t"] + BOOT_S) * 1e3, "lat": la, "lon": lo, "alt": tr["z"], "vn": tr["vy"], "ve": tr["vx"],
             "vd": -tr["vz"], **{c: np.degrees(tr[c]) for c in ("roll", "pitch", "yaw", "p", "q", "r")},
-            **{f"pwm{k}": PWM[0] + (PWM[1] - PWM[0]) * tr[f"l{k}"] for k in range(1, 5)}}
+            **{f"pwm{k}": PWM[0] + (PWM[1] - PWM[0]) * tr[f"l{k}"] for k in range(1, 5)},
+            **{f"acc_{c}": tr[c] for c in ("ax", "ay", "az") if c in tr}}
     lines = [",".join(cols)]
     for i in range(len(g)):
         lines.append(",".join("" if not np.isfinite(v[i]) else f"{v[i]:.10f}" if c in ("lat", "lon") else f"{v[i]:.9g}"
@@ -223,5 +233,5 @@ def drop_log_as_csv(log, path: Path) -> None:
 
 CSV_MAP = {"columns": {"time": "time_ms", "time_unit": "ms", "lat": "lat", "lon": "lon", "alt_msl": "alt", "vn": "vn",
                        "ve": "ve", "vd": "vd", "roll": "roll", "pitch": "pitch", "yaw": "yaw", "p": "p", "q": "q",
-                       "r": "r", "angle_unit": "deg"},
+                       "r": "r", "ax": "acc_ax", "ay": "acc_ay", "az": "acc_az", "angle_unit": "deg"},
            "actuators": {f"l{k}": {"output": f"pwm{k}", "pressurized": PWM[0], "vented": PWM[1]} for k in range(1, 5)}}

@@ -54,13 +54,14 @@ def _import(d, log, fmt, out=None):
 @pytest.mark.parametrize("fmt", list(FORMATS))
 def test_import_reproduces_the_drop_log_it_was_written_from(native, fmt):
     """Same rows; positions to the formats' resolution (DataFlash: 1e-7 deg, cm), attitude to 0.01 deg, riser
-    lengths to a PWM step; the action, which a logger does not record, rebuilt from telemetry on 97 % of the rows."""
+    lengths to a PWM step, accelerometers to float precision; the action, which a logger does not record, rebuilt
+    from telemetry on 97 % of the rows."""
     d, log = native
     imp = _import(d, log, fmt)
     a, b = log.trajectory, imp.trajectory
     assert np.array_equal(np.round(a["t"], 6), np.round(b["t"], 6))
     for c, tol in (("x", 0.02), ("y", 0.02), ("z", 0.01), ("vx", 1e-3), ("vz", 1e-3), ("roll", 2e-4), ("pitch", 2e-4),
-                   ("p", 1e-6), ("r", 1e-6), ("l1", 1e-3), ("l3", 1e-3)):
+                   ("p", 1e-6), ("r", 1e-6), ("ax", 1e-5), ("az", 1e-5), ("l1", 1e-3), ("l3", 1e-3)):
         m = np.isfinite(a[c])
         assert np.array_equal(m, np.isfinite(b[c])), c
         assert np.abs(a[c][m] - b[c][m]).max() < tol, c

@@ -167,7 +167,7 @@ def _merge(series: list[tuple[np.ndarray, dict[str, np.ndarray]]]) -> dict[str, 
     for ts, values in series:
         idx = np.searchsorted(t, np.round(ts, 6))
         for c, v in values.items():
-            cols[c][idx] = v
+            cols.setdefault(c, np.full(len(t), np.nan))[idx] = v  # an optional column where a sensor gives it
     return cols
 
 
@@ -209,7 +209,8 @@ def _gps_enu(raw: RawLog, t0: float, t_end: float, z_ground: float, target_latlo
 
 def _sensor_series(raw: RawLog, t0: float, t_end: float, actuator_map: dict | None, transition_time_s: float,
                    assumptions: list[str]) -> list:
-    """The attitude, rate and riser-telemetry samples of the drop, as (times since release, columns)."""
+    """The attitude, rate, accelerometer and riser-telemetry samples of the drop, as (times since release,
+    columns)."""
     series = []
     if raw.attitude is not None:
         ta, a, _ = _window(raw.attitude, t0, t_end)
@@ -217,6 +218,9 @@ def _sensor_series(raw: RawLog, t0: float, t_end: float, actuator_map: dict | No
     if raw.rates is not None:
         tr, r, _ = _window(raw.rates, t0, t_end)
         series.append((tr, {c: r[c] for c in ("p", "q", "r")}))
+    if raw.accel is not None:
+        tr, a, _ = _window(raw.accel, t0, t_end)
+        series.append((tr, {c: a[c] for c in ("ax", "ay", "az")}))
     if actuator_map is None:
         assumptions.append("no actuator map: no riser telemetry; action 0 (uncontrolled) at release")
         return series + [(np.array([0.0]), {"action": np.array([0.0])})]

@@ -123,6 +123,9 @@ def read_dataflash(path: Path, *, allow_truncated: bool = False) -> RawLog:
         first = imu["I"] == 0 if "I" in imu else np.ones(len(imu["TimeUS"]), bool)
         raw.rates = Series(imu["TimeUS"][first] * 1e-6,
                            {c: imu[f"Gyr{a}"][first] for c, a in zip("pqr", "XYZ", strict=True)})
+        if all(f"Acc{a}" in imu for a in "XYZ"):  # FRD, m/s^2
+            raw.accel = Series(imu["TimeUS"][first] * 1e-6,
+                               {c: imu[f"Acc{a}"][first] for c, a in zip(("ax", "ay", "az"), "XYZ", strict=True)})
     rc = msgs["RCOU"]
     if rc is not None:
         raw.actuators = Series(rc["TimeUS"] * 1e-6, {c: v for c, v in rc.items() if c[:1] == "C" and c[1:].isdigit()})

@@ -54,13 +54,17 @@ class CsvColumns(_Frozen):
     p: str | None = None
     q: str | None = None
     r: str | None = None
+    ax: str | None = None  # the accelerometers' specific force, body {b} (FRD), m/s^2
+    ay: str | None = None
+    az: str | None = None
     angle_unit: Literal["rad", "deg"] = "rad"
     delimiter: str = Field(",", min_length=1, max_length=1)
     outputs: tuple[str, ...] = ()  # actuator output columns (filled from the map's actuators)
 
     def named_columns(self) -> dict[str, str]:
         """{field: CSV header name} of every column to read; actuator outputs as ``output:NAME``."""
-        fields = ("time", "lat", "lon", "alt_msl", "vn", "ve", "vd", "roll", "pitch", "yaw", "p", "q", "r")
+        fields = ("time", "lat", "lon", "alt_msl", "vn", "ve", "vd", "roll", "pitch", "yaw", "p", "q", "r",
+                  "ax", "ay", "az")
         out = {f: getattr(self, f) for f in fields if getattr(self, f) is not None}
         out |= {f"output:{name}": name for name in self.outputs}
         return out

@@ -30,7 +30,8 @@ class Series:
 @dataclass
 class RawLog:
     """A logger file's content. ``gps`` has lat_deg, lon_deg, alt_msl_m and, when logged, vn, ve, vd (m/s NED);
-    ``attitude`` roll, pitch, yaw (rad, z-y-x Euler in NED); ``rates`` p, q, r (rad/s, body); ``actuators`` the
+    ``attitude`` roll, pitch, yaw (rad, z-y-x Euler in NED); ``rates`` p, q, r (rad/s, body); ``accel`` ax, ay, az
+    (the accelerometers' specific force, m/s^2, body); ``actuators`` the
     raw outputs named as the format names them (mapped to riser lengths by an actuator map)."""
 
     path: Path
@@ -38,6 +39,7 @@ class RawLog:
     gps: Series
     attitude: Series | None = None
     rates: Series | None = None
+    accel: Series | None = None
     actuators: Series | None = None
     utc_at_clock_zero_s: float | None = None  # Unix time (s) at logger time 0, when the log carries GPS time
     notes: list[str] = field(default_factory=list)  # assumptions made while reading, recorded in meta.json

@@ -5,6 +5,7 @@ logged), fields ``lat``/``lon`` (1e-7 deg) and ``alt`` (mm MSL) or, in newer PX4
 ``longitude_deg``, ``altitude_msl_m``; ``vel_n_m_s``, ``vel_e_m_s``, ``vel_d_m_s``; ``time_utc_usec`` for the UTC
 of the clock. Attitude from ``vehicle_attitude.q[0..3]`` (Hamilton w, x, y, z; FRD body to NED, the convention of
 :mod:`chute_env.frames`), body rates from ``sensor_combined.gyro_rad[0..2]`` (or ``vehicle_angular_velocity.xyz``),
+the specific force from ``sensor_combined.accelerometer_m_s2[0..2]`` (FRD, m/s^2),
 actuator outputs from ``actuator_outputs.output[0..15]`` (named ``output[k]`` in an actuator map). Time stamps are
 the logger's boot clock (microseconds); the IMU is taken to be aligned with the container (x forward = {b} x).
 """
@@ -18,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from chute_env.droplog import ACCEL_COLUMNS
 from chute_env.frames import quat_to_euler
 from chute_env.importers.records import LogImportError, RawLog, Series
 
@@ -114,6 +116,10 @@ def read_ulog(path: Path, *, allow_truncated: bool = False) -> RawLog:
             raw.rates = Series(d.data["timestamp"] * 1e-6,
                                {c: d.data[f"{field}[{k}]"].astype(float) for k, c in enumerate("pqr")})
             break
+    imu = _dataset(ulog, "sensor_combined")
+    if imu is not None and "accelerometer_m_s2[0]" in imu.data:
+        raw.accel = Series(imu.data["timestamp"] * 1e-6,
+                           {c: imu.data[f"accelerometer_m_s2[{k}]"].astype(float) for k, c in enumerate(ACCEL_COLUMNS)})
     act = _dataset(ulog, "actuator_outputs")
     if act is not None:
         raw.actuators = Series(act.data["timestamp"] * 1e-6,
