@@ -72,6 +72,31 @@ def _specific_force_b(truth: dict) -> np.ndarray:
     return np.einsum("nji,nj->ni", r_ub, acc)
 
 
+def _imu(truth: dict, s: SensorConfig, rng, seed: int) -> tuple[np.ndarray, dict, dict]:
+    """The IMU's stamp times, columns (attitude, rates and, with ``accelerometers``, specific force) with noise and
+    per-drop biases, and the biases drawn (for truth.json)."""
+    if s.accelerometers:
+        truth = truth | dict(zip(ACCEL_COLUMNS, _specific_force_b(truth).T, strict=True))
+    ti, im = _sample(truth, s.imu_rate_hz, s.imu_time_offset_s)
+    n = len(ti)
+    att_bias = rng.normal(0, s.attitude_bias_std_rad, 3)
+    rate_bias = rng.normal(0, s.rate_bias_std_radps, 3)
+    imu = {}
+    for j, c in enumerate(("roll", "pitch", "yaw")):
+        v = im[c] + att_bias[j] + rng.normal(0, s.attitude_std_rad, n)
+        imu[c] = np.angle(np.exp(1j * v)) if c != "pitch" else np.clip(v, -np.pi / 2, np.pi / 2)
+    for j, c in enumerate(("p", "q", "r")):
+        imu[c] = im[c] + rate_bias[j] + rng.normal(0, s.rate_std_radps, n)
+    biases = {"attitude_bias_rad": att_bias.tolist(), "rate_bias_radps": rate_bias.tolist(), "accel_bias_mps2": None}
+    if s.accelerometers:  # their own generator: switching them on changes no other sensor's noise
+        arng = seeding.np_random(seed + 7_000_029)[0]
+        bias = arng.normal(0, s.accel_bias_std_mps2, 3)
+        biases["accel_bias_mps2"] = bias.tolist()
+        for j, c in enumerate(ACCEL_COLUMNS):
+            imu[c] = im[c] + bias[j] + arng.normal(0, s.accel_std_mps2, n)
+    return ti, imu, biases
+
+
 def _sonde(setup, s: SensorConfig, rng, seed: int) -> dict:
     """The dropsonde's columns: the true mean wind with a bias and noise, and (``sonde_temperature``) temperature."""
     z = np.arange(setup.z_ground_msl, setup.release_u[2] + s.sonde_spacing_m, s.sonde_spacing_m)
@@ -112,26 +137,7 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
              "y": g["y"] + rng.normal(0, s.gps_horizontal_std_m, n),
              "z": g["z"] + rng.normal(0, s.gps_vertical_std_m, n),
              **{c: s.gps_velocity_scale * g[c] + rng.normal(0, s.gps_velocity_std_mps, n) for c in ("vx", "vy", "vz")}})
-    if s.accelerometers:
-        truth |= dict(zip(ACCEL_COLUMNS, _specific_force_b(truth).T, strict=True))
-    ti, im = _sample(truth, s.imu_rate_hz, s.imu_time_offset_s)
-    n = len(ti)
-    att_bias = rng.normal(0, s.attitude_bias_std_rad, 3)
-    rate_bias = rng.normal(0, s.rate_bias_std_radps, 3)
-    imu = {}
-    for j, c in enumerate(("roll", "pitch", "yaw")):
-        v = im[c] + att_bias[j] + rng.normal(0, s.attitude_std_rad, n)
-        imu[c] = np.angle(np.exp(1j * v)) if c != "pitch" else np.clip(v, -np.pi / 2, np.pi / 2)
-    for j, c in enumerate(("p", "q", "r")):
-        imu[c] = im[c] + rate_bias[j] + rng.normal(0, s.rate_std_radps, n)
-    if s.accelerometers:  # their own generator: switching them on changes no other sensor's noise
-        arng = seeding.np_random(seed + 7_000_029)[0]
-        bias = arng.normal(0, s.accel_bias_std_mps2, 3)
-        true_accel_bias = bias.tolist()
-        for j, c in enumerate(ACCEL_COLUMNS):
-            imu[c] = im[c] + bias[j] + arng.normal(0, s.accel_std_mps2, n)
-    else:
-        true_accel_bias = None
+    ti, imu, biases = _imu(truth, s, rng, seed)
     add(ti, imu)
     ta, act = _sample(truth, s.actuator_rate_hz)
     n = len(ta)
@@ -149,9 +155,7 @@ def synthesize(scenario: Scenario, controller, seed: int, *, effects=(), sensors
     wt = setup.wind(zt)
     true = {"effects": [{"name": e.name, "params": v} for e, v in effects], "seed": seed, "sensors": s.model_dump(),
             "imu_time_offset_s": s.imu_time_offset_s, "gps_latency_s": s.gps_latency_s,
-            "attitude_bias_rad": att_bias.tolist(),
-            "rate_bias_radps": rate_bias.tolist(),
-            "accel_bias_mps2": true_accel_bias, "temperature_offset_k": setup.temperature_offset_k,
+            **biases, "temperature_offset_k": setup.temperature_offset_k,
             "thermals": None if setup.thermals is None else np.asarray(setup.thermals).tolist(),
             "true_mean_wind": {"z": zt.tolist(), "wx": wt[:, 0].tolist(), "wy": wt[:, 1].tolist()},
             "summary": summary}
