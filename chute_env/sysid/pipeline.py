@@ -125,7 +125,8 @@ def align_clocks(flights: list[Flight]) -> tuple[dict[str, dict], dict | None]:
         gps = gps_against_telemetry(estimate_gps_latency(f, o), imu)
         if gps.applied:
             f.shift_gps(gps.value_s)
-        for what, est in (("IMU clock ahead of telemetry", imu), ("GPS latency behind the IMU", gps)):
+        gps_what = "GPS latency behind the IMU" + (f" (aligned against its {gps.reference})" if gps.reference else "")
+        for what, est in (("IMU clock ahead of telemetry", imu), (gps_what, gps)):
             if est.applied:
                 f.notes.append(f"{what}: {est.value_s:+.3f} +- {est.se_s:.3f} s (correlation {est.corr:.2f}"
                                + (f"; {est.reason}" if est.pooled_from else "") + "); removed")
