@@ -39,6 +39,17 @@ def euler_to_quat(roll: float, pitch: float, yaw: float) -> np.ndarray:
     )
 
 
+def euler_rate_matrix(roll: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) W with d/dt (roll, pitch, yaw) = W (p, q, r): the z-y-x Euler kinematics of {b} in NED (singular
+    at pitch +-90 deg)."""
+    sr, cr, tp, cp = np.sin(roll), np.cos(roll), np.tan(pitch), np.cos(pitch)
+    w = np.zeros((len(roll), 3, 3))
+    w[:, 0, 0], w[:, 0, 1], w[:, 0, 2] = 1.0, sr * tp, cr * tp
+    w[:, 1, 1], w[:, 1, 2] = cr, -sr
+    w[:, 2, 1], w[:, 2, 2] = sr / cp, cr / cp
+    return w
+
+
 def quat_to_euler(q: np.ndarray) -> np.ndarray:
     """Aerospace z-y-x Euler angles [roll, pitch, yaw] (rad) of q_nb; q has shape (..., 4)."""
     q = np.asarray(q, dtype=float)

@@ -9,7 +9,7 @@ from chute_env import dynamics as dyn
 from chute_env.actuators import pressure_after, relative_length
 from chute_env.apparent_mass import apparent_mass_matrix, apparent_mass_terms, coriolis_matrix, rigid_body_matrix
 from chute_env.atmosphere import RHO0
-from chute_env.frames import euler_to_quat, quat_to_euler, r_ub_batch
+from chute_env.frames import euler_rate_matrix, euler_to_quat, quat_to_euler, r_ub_batch
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.scenario import load_scenario
 from chute_env.simulator import SimulationError, initial_state
@@ -183,3 +183,19 @@ def test_kernel_cache_is_dropped_when_an_inlined_module_changes(tmp_path):
         f.write("\n# an edit\n")
     drop_stale_kernel_cache(tmp_path)
     assert not (cache / "dynamics.advance_one-1.py311.nbi").exists()
+
+
+def test_euler_rate_matrix_is_the_quaternion_kinematics():
+    """d/dt of the Euler angles of q_nb under a body rate omega, q_dot = q (x) (0, omega) / 2, differenced over a
+    microsecond, is W omega; level, W is the identity."""
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        e = rng.uniform([-1.0, -1.2, -3.0], [1.0, 1.2, 3.0])
+        omega = rng.normal(0.0, 0.5, 3)
+        q = euler_to_quat(*e)
+        w0, v = q[0], q[1:]
+        q_dot = 0.5 * np.concatenate([[-v @ omega], w0 * omega + np.cross(v, omega)])
+        h = 1e-6
+        rate = (quat_to_euler(q + h * q_dot) - quat_to_euler(q - h * q_dot)) / (2 * h)
+        assert np.allclose(rate, euler_rate_matrix(e[:1], e[1:2])[0] @ omega, atol=1e-6)
+    assert np.allclose(euler_rate_matrix(np.zeros(1), np.zeros(1))[0], np.eye(3))

@@ -21,6 +21,7 @@ from chute_env.sysid.compatibility import (
     TimeShift,
     campaign_imu_offset,
     estimate_gps_latency,
+    estimate_gyro_bias,
     estimate_imu_offset,
     gps_against_telemetry,
 )
@@ -175,8 +176,8 @@ def test_imu_clock_offset_is_recovered(tmp_path, offset):
     """On each of nine excited drops (seeds 1-9) the IMU clock offset comes back within 0.08 s, applied only where it
     is more than 3 standard errors from zero, and so on most of them (the larger offset on all but one). The stated
     error is small: over these 18 estimates the errors' RMS is about 1.5 of it, the largest 2.8. Judged as one
-    campaign, the nine agree, and their mean, within 0.03 s of the truth, aligns every drop; with no offset the
-    campaign's judgement leaves every drop alone."""
+    campaign, the nine agree, and their mean, within 0.03 s of the truth, aligns every drop; with no offset it is
+    not applied anywhere."""
     estimates = []
     for seed in range(1, 10):
         write_synthetic_drop(tmp_path / f"d{seed}", SCENARIO, make_controller("excite"), "excite", seed,
@@ -195,39 +196,38 @@ def test_imu_clock_offset_is_recovered(tmp_path, offset):
     assert campaign["drops"] == 9 and campaign["chi2_p"] >= HOMOGENEITY_P
     assert campaign["value_s"] == pytest.approx(offset, abs=0.03)
     assert campaign["applied"] == bool(offset)
-    for own, got in zip(estimates, pooled, strict=True):  # none of the nine contradicts the campaign
-        assert got.pooled_from == 9 and got.value_s == campaign["value_s"] and got.applied == bool(offset)
-        assert f"its own {own.value_s:+.3f}" in got.reason
+    for own, got in zip(estimates, pooled, strict=True):
+        if own.applied or not offset:
+            assert got == own
+        else:
+            assert got.applied and got.pooled_from == 9 and got.value_s == campaign["value_s"]
+            assert f"its own {own.value_s:+.3f}" in got.reason
 
 
 def test_a_campaign_imu_clock_is_applied_where_the_drops_agree_unless_a_drop_contradicts_it():
-    """The pooling rule on stated estimates: every drop, its own estimate significant or not, too weak to be pooled
-    or missing, takes the campaign's judgement, unless its own contradicts it; drops that disagree (two clocks,
-    not one) pool nothing; each drop's error counts with the systematic floor."""
+    """The pooling rule on stated estimates: a drop's own significant estimate is kept; an insignificant one, one
+    whose alignment is too weak to be pooled and one with none take the campaign's mean, unless its own
+    contradicts it; drops that disagree (two clocks, not one) pool nothing; the mean's error never falls below the
+    systematic floor."""
     own = TimeShift(0.125, 0.01, 0.99, True)
     weak = TimeShift(0.10, 0.06, 0.95, False, "not significant")
     poor = TimeShift(0.12, 0.02, 0.80, False, "alignment correlation 0.80 < 0.85")
     none = TimeShift(0.0, math.inf, 0.0, False, "no riser activity")
     out, camp = campaign_imu_offset([own, weak, poor, none, own])
     assert camp["drops"] == 3 and camp["applied"]
-    # each drop's error counts with the systematic one: hypot(0.01, 0.015) and hypot(0.06, 0.015) as weights
-    w = 1.0 / (np.array([0.01, 0.06, 0.01]) ** 2 + SYSTEMATIC_S**2)
-    assert camp["value_s"] == pytest.approx(float(np.sum(w * [0.125, 0.10, 0.125]) / w.sum()))
-    assert camp["se_s"] == pytest.approx(math.sqrt(1.0 / w.sum()))  # they agree: no Birge scaling
-    for got in out:  # the significant own estimates too: one IMU, one clock
+    assert camp["se_s"] >= SYSTEMATIC_S and camp["value_s"] == pytest.approx(0.1247, abs=1e-4)
+    assert out[0] is own and out[4] is own
+    for got in out[1:4]:
         assert got.applied and got.value_s == camp["value_s"] and got.pooled_from == 3
     assert out[3].reason.startswith("none of its own (no riser activity)")
-    assert out[0].reason.startswith("its own +0.125 +- 0.010 s significant; the campaign's from 3 drops")
     odd = TimeShift(-0.1, 0.02, 0.80, False, "alignment correlation 0.80 < 0.85")  # contradicts: its own stands
     assert campaign_imu_offset([own, weak, odd])[0][2] is odd
     # two clocks: a significant +0.125 and a significant -0.2 cannot be one offset
     out, camp = campaign_imu_offset([own, TimeShift(-0.2, 0.01, 0.99, True), weak])
-    assert camp["chi2_p"] < HOMOGENEITY_P and not camp["applied"]
-    assert out == [own, TimeShift(-0.2, 0.01, 0.99, True), weak]
-    # a campaign mean inside 3 of its errors of zero: no drop is aligned, a "significant" own estimate neither
-    out, camp = campaign_imu_offset([TimeShift(0.02, 0.01, 0.99, False), TimeShift(0.045, 0.012, 0.99, True)])
+    assert camp["chi2_p"] < HOMOGENEITY_P and not camp["applied"] and not out[2].applied
+    # a campaign mean inside 3 of its errors of zero is not applied
+    out, camp = campaign_imu_offset([TimeShift(0.02, 0.01, 0.99, False), TimeShift(0.03, 0.02, 0.99, False)])
     assert not camp["applied"] and not any(e.applied for e in out)
-    assert "within 3 standard errors of zero: not significant" in out[1].reason
     assert campaign_imu_offset([weak, none]) == ([weak, none], None)
 
 
@@ -297,6 +297,32 @@ def test_accelerometers_in_g_are_refused_by_name(tmp_path):
     path.write_text("\n".join(",".join(c for j, c in enumerate(line.split(",")) if j not in cols)
                               for line in lines) + "\n")
     assert not load_flight(tmp_path / "d").has_accelerometers
+
+
+@pytest.mark.parametrize("bias_std", [0.002, 0.0])
+def test_gyro_biases_are_found_against_the_attitude_and_removed_only_when_significant(tmp_path, bias_std):
+    """Kinematic consistency of the IMU's rates with its own attitude: each gyro's bias (synth-drop's draw, std 2e-3
+    rad/s) comes back within 4 of its stated errors and 1e-3 rad/s, removed where significant and always where it
+    is 5 errors from zero; with unbiased gyros nothing is removed. Removing a bias takes it out of the rates and
+    survives a clock shift."""
+    write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 11,
+                         sensors=SensorConfig(rate_bias_std_radps=bias_std))
+    f = load_flight(tmp_path / "d")
+    truth = json.loads((tmp_path / "d" / "truth.json").read_text())["rate_bias_radps"]
+    est = estimate_gyro_bias(f)
+    assert [b.axis for b in est] == ["p", "q", "r"]
+    for b, t in zip(est, truth, strict=True):
+        assert abs(b.value_radps - t) < min(4.0 * b.se_radps, 1e-3) and b.se_radps >= 2e-4
+        assert b.applied == (abs(b.value_radps) > 3.0 * b.se_radps)
+        if abs(t) > 5.0 * b.se_radps:  # a bias this clear is never left in
+            assert b.applied
+    assert any(b.applied for b in est) == bool(bias_std)
+    before = f.rates_b.copy()
+    bias = np.array([1e-3, -2e-3, 3e-3])
+    f.remove_gyro_bias(bias)
+    assert np.allclose(f.rates_b, before - bias)
+    f.shift_imu(0.1)
+    assert np.allclose(f.gyro_bias_b, bias)
 
 
 def test_a_gps_latency_is_judged_against_the_telemetry_clock():
@@ -809,5 +835,11 @@ def test_clock_study_counts_applications_against_the_truth():
     assert s["imu_clock_excited"]["applied"] + 1 == len(applied)
     assert max(s[k]["error_max_s"] for k in ("imu_clock_excited", "imu_clock_uncontrolled")) == pytest.approx(
         max(abs(v - 0.12) for v in applied))
+    g = s["gyro_bias"]
+    assert g["axes"] == 9 and 0 < g["applied"] <= 9 and g["inside_95"] >= 7
+    left = [(b["value_radps"] if b["applied"] else 0.0) - b["truth_radps"] for r in rows for b in r["gyro_bias"]]
+    assert g["residual_max_radps"] == pytest.approx(max(abs(x) for x in left))
     with pytest.raises(SystemExit):
         main(["--gps-latency", "-1"])
+    with pytest.raises(SystemExit):
+        main(["--gyro-bias-std", "1"])

@@ -21,11 +21,11 @@ standard errors**; otherwise it is reported and left alone.
 
 One IMU rides every drop of a campaign, so its clock is judged over the campaign as well
 (:func:`campaign_imu_offset`): where the drops' estimates agree (a chi-squared homogeneity test), their weighted
-mean is the campaign's offset, and every drop whose own estimate does not contradict it (or that has none) takes
-the campaign's judgement: aligned by it where it is significant, left alone where it is not. A drop left on an
-IMU clock that is off by its offset would also have the offset read as GPS latency against that clock (seed 7942,
-0.3 of the MIL-spec level: +0.108 +- 0.102 s left alone, then a -0.118 +- 0.038 s GPS "latency" removed from a GPS
-that had none); the GPS latency is therefore judged against the telemetry clock, the IMU clock's error added
+mean is the campaign's offset, and a drop whose own estimate is not significant (or that has none) and does not
+contradict a significant campaign offset is aligned by it. A drop left on an IMU clock that is off by its offset
+would also have the offset read as GPS latency against that clock, and applied (seed 7942, 0.3 of the MIL-spec
+level: +0.108 +- 0.102 s left alone, then a -0.118 +- 0.038 s GPS "latency" removed from a GPS that had none); the
+GPS latency is therefore judged against the telemetry clock, the IMU clock's error added
 (:func:`gps_against_telemetry`).
 """
 
@@ -50,9 +50,9 @@ MAX_LAG_S = 2.0
 LAG_STEP_S = 0.01
 SWING_HIGHPASS_S = 20.0  # s: keeps the 9-s pendulum, drops the drift with the wind
 HOMOGENEITY_P = 0.01  # the drops' IMU clock estimates are pooled unless their chi-squared spread is this unlikely
-# The reference yaw rate's own error, which the jackknife does not see: with no offset, the campaign means of
-# development seeds 7960-7979 (0.3 of the MIL-spec level) scattered 0.018 s RMS about -0.010 s against a median
-# stated error of 0.011 s; this is the quadrature difference, added to each drop's error (campaign_imu_offset).
+# The reference yaw rate's own error does not average out over a campaign's drops: with no offset, the campaign
+# means of development seeds 7960-7979 (0.3 of the MIL-spec level) scattered 0.018 s RMS about -0.010 s against a
+# median stated error of 0.011 s; the floor is the quadrature difference.
 SYSTEMATIC_S = 0.015
 
 
@@ -228,49 +228,93 @@ def estimate_imu_offset(flight: Flight, out: ReplayOutput) -> TimeShift:
     return judge(d, se, corr)
 
 
-def campaign_imu_offset(estimates: list[TimeShift]) -> tuple[list[TimeShift], dict | None]:
-    """The IMU clock over a campaign's drops (one IMU, one clock offset): each drop's clock as the campaign judges
-    it, from the drops' own estimates (:func:`estimate_imu_offset`), and the campaign estimate (None when fewer
-    than two drops have one).
+GYRO_AXES = ("p", "q", "r")
+MAX_PITCH_RAD = math.radians(60.0)  # the Euler kinematics' 1 / cos(pitch) grows without bound towards 90 deg
+# The attitude spline's rate against the rate spline leaves an error the jackknife does not see: with no bias, the
+# estimates of development seeds 8200-8204 (30 drops, 90 axes, 0.3 of the MIL-spec level) scattered 1.9e-4 rad/s
+# RMS, 1.23 times their stated errors (1.33 at 1.0), and 2 and 4 of 90 passed the rule; added in quadrature.
+GYRO_SYSTEMATIC_RADPS = 2e-4
 
-    Pooled are the estimates that pass the correlation half of the rule (their alignment is a yaw-rate match).
-    Each counts with its jackknife error and the reference's systematic error ``SYSTEMATIC_S`` in quadrature (the
-    jackknife's are too small: a drop's own 0.061 +- 0.006 s with a true 0.12 s, fresh seed 8301 at 1.0 of the
-    MIL-spec level); their inverse-variance weighted mean is the campaign's offset, its standard error scaled up
-    by the Birge ratio sqrt(chi^2 / dof) when the spread exceeds the stated errors. (Session 25 added the
-    systematic error to the mean's instead, as a common error, with the jackknife errors as weights; on development
-    seeds 8200-8229 counting it per drop, once, aligned 354 of 360 drops with a 0.12 s offset against 341, largest
-    error 0.039 s against 0.060, and with no offset applied a false one on 1 of 360 against 11.) Where the
-    estimates are homogeneous (chi-squared p at least ``HOMOGENEITY_P``: one clock, not several), the campaign's
-    judgement holds for every drop whose own estimate does not contradict it by more than ``Z_APPLY`` combined
-    errors, significant or not, and for those without one (no riser activity): its offset applied where the mean
-    passes the module's rule, and none where it does not (a drop's own "significant" offset from a clock the
-    campaign finds at zero was a false one on 4-7 of 120 excited drops, development seeds 8200-8229). A drop that
-    contradicts it keeps its own judgement."""
+
+@dataclass(frozen=True)
+class GyroBias:
+    """One rate gyro's bias (rad/s, measured = true + bias) with its jackknife ``se_radps``, whether it was
+    removed (the module's rule: more than ``Z_APPLY`` standard errors from zero), and why not."""
+
+    axis: str
+    value_radps: float
+    se_radps: float
+    applied: bool
+    reason: str = ""
+
+    def to_json(self) -> dict:
+        return asdict(self) | {"se_radps": self.se_radps if math.isfinite(self.se_radps) else None}
+
+
+def estimate_gyro_bias(flight: Flight) -> list[GyroBias]:
+    """The rate gyros' biases by kinematic consistency with the IMU's own attitude: d/dt (roll, pitch, yaw) =
+    W (omega_measured - b) (Eq. 8's angles, :func:`chute_env.frames.euler_rate_matrix`), so b is the least-squares
+    solution of W b = W omega_measured - d/dt(angles) over the drop (samples with |pitch| under 60 deg), with a
+    delete-one-segment jackknife error (``GYRO_SYSTEMATIC_RADPS`` in quadrature), each axis judged by the rule. A
+    constant attitude bias drops out of the angles' rate; the attitude's noise and the rates' average out over a
+    descent. Model-free: no coefficient enters."""
+    if flight._imu_splines[1] is None:
+        return [GyroBias(a, 0.0, math.inf, False, "no body rates") for a in GYRO_AXES]
+    w, mismatch = flight.attitude_rate_consistency()
+    keep = np.flatnonzero(np.abs(flight.euler[:, 1]) < MAX_PITCH_RAD)
+    if len(keep) < 4 * SEGMENTS:
+        return [GyroBias(a, 0.0, math.inf, False, f"{len(keep)} samples with |pitch| < 60 deg") for a in GYRO_AXES]
+
+    def solve(idx):
+        return np.linalg.lstsq(w[idx].reshape(-1, 3), mismatch[idx].ravel(), rcond=None)[0]
+
+    b = solve(keep)
+    parts = np.array_split(keep, SEGMENTS)
+    loo = np.array([solve(np.concatenate(parts[:j] + parts[j + 1:])) for j in range(SEGMENTS)])
+    se = np.hypot(np.sqrt((SEGMENTS - 1) / SEGMENTS * np.sum((loo - loo.mean(axis=0)) ** 2, axis=0)),
+                  GYRO_SYSTEMATIC_RADPS)
+    out = []
+    for a, v, e in zip(GYRO_AXES, b, se, strict=True):
+        ok = abs(v) > Z_APPLY * e
+        out.append(GyroBias(a, float(v), float(e), bool(ok), "" if ok else
+                            f"|{v:+.2e}| rad/s within {Z_APPLY:g} standard errors ({e:.1e}) of zero: not significant"))
+    return out
+
+
+def campaign_imu_offset(estimates: list[TimeShift]) -> tuple[list[TimeShift], dict | None]:
+    """The IMU clock over a campaign's drops (one IMU, one clock offset): the drops' own estimates
+    (:func:`estimate_imu_offset`), with the campaign's applied where a drop's own is not significant, and the
+    campaign estimate (None when fewer than two drops have one).
+
+    Pooled are the estimates that pass the correlation half of the rule (their alignment is a yaw-rate match);
+    their inverse-variance weighted mean is the campaign's offset, its standard error scaled up by the Birge ratio
+    sqrt(chi^2 / dof) when the spread exceeds the stated errors (the jackknife's are about 1.5 times too small,
+    test_imu_clock_offset_is_recovered) and combined with the reference's systematic error ``SYSTEMATIC_S``,
+    which more drops do not reduce. The campaign's offset applies when the estimates are homogeneous
+    (chi-squared p at least ``HOMOGENEITY_P``: one clock, not several) and the mean passes the module's rule, to
+    every drop whose own estimate is not significant and does not contradict it by more than ``Z_APPLY`` combined
+    errors: those whose alignment was too weak to pool, and those without one (no riser activity), take the
+    campaign's clock too."""
     pool = [i for i, e in enumerate(estimates) if math.isfinite(e.se_s) and e.corr >= MIN_CORR]
     if len(pool) < 2:
         return list(estimates), None
     x = np.array([estimates[i].value_s for i in pool])
-    w = 1.0 / (np.array([estimates[i].se_s for i in pool]) ** 2 + SYSTEMATIC_S**2)
+    w = 1.0 / np.array([estimates[i].se_s for i in pool]) ** 2
     mean = float(np.sum(w * x) / np.sum(w))
     chi2 = float(np.sum(w * (x - mean) ** 2))
     dof = len(pool) - 1
     p = float(stats.chi2.sf(chi2, dof))
-    se = math.sqrt(max(1.0, chi2 / dof) / float(np.sum(w)))
-    homogeneous = p >= HOMOGENEITY_P
-    applies = homogeneous and abs(mean) > Z_APPLY * se
+    se = math.sqrt(max(1.0, chi2 / dof) / float(np.sum(w)) + SYSTEMATIC_S**2)
+    applies = p >= HOMOGENEITY_P and abs(mean) > Z_APPLY * se
     campaign = {"value_s": mean, "se_s": se, "drops": len(pool), "chi2_p": p, "applied": applies}
     out = list(estimates)
-    if not homogeneous:
-        return out, campaign
-    for i, e in enumerate(estimates):
-        finite = math.isfinite(e.se_s)
-        if finite and abs(e.value_s - mean) > Z_APPLY * math.hypot(e.se_s, SYSTEMATIC_S, se):
-            continue  # one that contradicts the campaign's keeps its own judgement
-        own = (f"its own {e.value_s:+.3f} +- {e.se_s:.3f} s " + ("significant" if e.applied else f"not ({e.reason})")
-               if finite else f"none of its own ({e.reason})")
-        verdict = (f"the campaign's from {len(pool)} drops (chi-squared p {p:.2f})" if applies else
-                   f"the campaign's {mean:+.3f} +- {se:.3f} s from {len(pool)} drops (chi-squared p {p:.2f}) within "
-                   f"{Z_APPLY:g} standard errors of zero: not significant")
-        out[i] = replace(e, value_s=mean, se_s=se, applied=applies, pooled_from=len(pool), reason=f"{own}; {verdict}")
+    if applies:
+        for i, e in enumerate(estimates):
+            finite = math.isfinite(e.se_s)
+            if e.applied or (finite and abs(e.value_s - mean) > Z_APPLY * math.hypot(e.se_s, se)):
+                continue  # its own significant estimate, or one that contradicts the campaign's, stands
+            own = f"its own {e.value_s:+.3f} +- {e.se_s:.3f} s not applied" if finite else "none of its own"
+            out[i] = replace(e, value_s=mean, se_s=se, applied=True, pooled_from=len(pool),
+                             reason=f"{own} ({e.reason}); the campaign's from {len(pool)} drops (chi-squared p "
+                                    f"{p:.2f})")
     return out, campaign

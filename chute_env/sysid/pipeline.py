@@ -43,6 +43,7 @@ from chute_env.sysid.candidates import NOT_FITTED, library_candidates
 from chute_env.sysid.compatibility import (
     campaign_imu_offset,
     estimate_gps_latency,
+    estimate_gyro_bias,
     estimate_imu_offset,
     gps_against_telemetry,
 )
@@ -107,6 +108,21 @@ class Split:
     fit_names: list[str]
     heldout_names: list[str]
     by_time: bool
+
+
+def remove_gyro_biases(flights: list[Flight]) -> dict[str, list]:
+    """Estimate each drop's rate-gyro biases against its own attitude
+    (:func:`chute_env.sysid.compatibility.estimate_gyro_bias`) and remove the significant ones, before the clocks
+    (whose replay starts from the measured rates). Returns {drop: [GyroBias p, q, r]}."""
+    found = {}
+    for f in flights:
+        found[f.name] = estimate_gyro_bias(f)
+        f.remove_gyro_bias(np.array([b.value_radps if b.applied else 0.0 for b in found[f.name]]))
+        for b in found[f.name]:
+            if math.isfinite(b.se_radps):
+                f.notes.append(f"gyro bias {b.axis}: {b.value_radps:+.2e} +- {b.se_radps:.1e} rad/s "
+                               + ("removed" if b.applied else f"not removed ({b.reason})"))
+    return found
 
 
 def align_clocks(flights: list[Flight]) -> tuple[dict[str, dict], dict | None]:
@@ -735,6 +751,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         return parallel_map(executor, fn, arglists, effect_modules)
 
     flights = run_many(_load_named, [(p,) for p in logs])
+    gyro_biases = remove_gyro_biases(flights)
     clocks, imu_campaign = align_clocks(flights)
     sp = split(flights)
     say(f"{len(flights)} drops: fitting on {sp.fit_names}, held out {sp.heldout_names}"
@@ -797,6 +814,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "imu_time_offset_s": {f.name: f.imu_offset_s for f in flights},
         "gps_latency_s": {f.name: f.gps_latency_s for f in flights},
         "time_shifts": {name: {k: v.to_json() for k, v in c.items()} for name, c in clocks.items()},
+        "gyro_bias": {name: [b.to_json() for b in bs] for name, bs in gyro_biases.items()},
         "imu_clock_campaign": imu_campaign,
         "temperature": _temperature_report(flights),
         "gust_swing": swing,
