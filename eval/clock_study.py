@@ -1,12 +1,13 @@
-"""How well ``chute sysid`` aligns the sensor clocks and removes the gyro biases (a study, not a test): effect-free
+"""How well ``chute sysid`` aligns the sensor clocks and estimates the gyro biases (a study, not a test): effect-free
 campaigns of the sysid study's design with a known IMU clock offset and GPS latency and drawn gyro biases, each
-through the loader, :func:`chute_env.sysid.pipeline.remove_gyro_biases` and
+through the loader, :func:`chute_env.sysid.pipeline.gyro_biases` and
 :func:`chute_env.sysid.pipeline.align_clocks` only (no fit), counted against the truth.
 
 Run: ``python -m chute_env.eval.clock_study --imu-offset 0.12 --gps-latency 0 --first-seed 8000 --campaigns 30``
 (about 5 s per campaign here). Reported: on how many excited and uncontrolled drops each shift was applied, the
 applied values' error (RMS and largest) against the truth, and, where the truth is zero, every application is a
-false one; the gyro bias left in the rates after the rule (``--gyro-bias-std 0``: every removal is a false one).
+false one; the gyro biases' errors, how many are significant (``--gyro-bias-std 0``: every one is a false one) and
+how many truths lie inside their 95 % intervals.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numpy as np
 from chute_env.scenario import load_scenario
 from chute_env.synth import SensorConfig, write_campaign
 from chute_env.sysid.flight import load_flight
-from chute_env.sysid.pipeline import align_clocks, find_logs, remove_gyro_biases
+from chute_env.sysid.pipeline import align_clocks, find_logs, gyro_biases
 
 
 def campaign_clocks(seed: int, turbulence: float, imu_offset_s: float, gps_latency_s: float, *, drops: int = 6,
@@ -40,7 +41,7 @@ def campaign_clocks(seed: int, turbulence: float, imu_offset_s: float, gps_laten
         logs = find_logs([Path(tmp) / "c"])
         flights = [load_flight(p) for p in logs]
         truth = {p.name: json.loads((p / "truth.json").read_text())["rate_bias_radps"] for p in logs}
-        gyro = remove_gyro_biases(flights)
+        gyro = gyro_biases(flights)
         found, _ = align_clocks(flights)
     return [{"seed": seed, "drop": f.name, "controlled": f.controlled,
              **{k: v.to_json() for k, v in found[f.name].items()},
@@ -51,7 +52,7 @@ def campaign_clocks(seed: int, turbulence: float, imu_offset_s: float, gps_laten
 def summarize(rows: list[dict], truth: dict[str, float]) -> dict:
     """Per clock (``imu_clock``, ``gps_latency``) and drop kind: drops, applied, and the applied values' error (s)
     against ``truth`` (RMS and largest; null when none was applied); and ``gyro_bias`` over every drop's three
-    gyros: axes, removed, the bias left in the rates after the rule (RMS and largest, rad/s) and how many truths lie
+    gyros: axes, significant, the truths' RMS, the estimates' error (RMS and largest, rad/s) and how many truths lie
     inside the estimates' 95 % intervals."""
     out = {}
     for clock, true in truth.items():
@@ -64,12 +65,13 @@ def summarize(rows: list[dict], truth: dict[str, float]) -> dict:
                 "error_max_s": float(np.abs(err).max()) if len(err) else None}
     biases = [b for r in rows for b in r.get("gyro_bias", []) if b["se_radps"] is not None]
     if biases:
-        err = np.array([(b["value_radps"] if b["applied"] else 0.0) - b["truth_radps"] for b in biases])
-        z = np.array([(b["value_radps"] - b["truth_radps"]) / b["se_radps"] for b in biases])
-        out["gyro_bias"] = {"axes": len(biases), "applied": int(sum(b["applied"] for b in biases)),
-                            "residual_rms_radps": float(np.sqrt(np.mean(err**2))),
-                            "residual_max_radps": float(np.abs(err).max()),
-                            "inside_95": int(np.sum(np.abs(z) < 1.96))}
+        err = np.array([b["value_radps"] - b["truth_radps"] for b in biases])
+        truth = np.array([b["truth_radps"] for b in biases])
+        out["gyro_bias"] = {"axes": len(biases), "significant": int(sum(b["significant"] for b in biases)),
+                            "truth_rms_radps": float(np.sqrt(np.mean(truth**2))),
+                            "error_rms_radps": float(np.sqrt(np.mean(err**2))),
+                            "error_max_radps": float(np.abs(err).max()),
+                            "inside_95": int(np.sum(np.abs(err) < 1.96 * np.array([b["se_radps"] for b in biases])))}
     return out
 
 
@@ -102,9 +104,9 @@ def main(argv=None) -> int:
         err = (f"; error RMS {s['error_rms_s']:.3f} s, largest {s['error_max_s']:.3f} s" if s["applied"] else "")
         print(f"{key} (truth {s['truth_s']:+.2f} s): applied on {s['applied']} of {s['drops']} drops{err}")
     if g:
-        print(f"gyro_bias: removed on {g['applied']} of {g['axes']} axes; left in the rates RMS "
-              f"{g['residual_rms_radps']:.1e} rad/s, largest {g['residual_max_radps']:.1e}; truth inside the 95 % "
-              f"interval on {g['inside_95']}")
+        print(f"gyro_bias (truth RMS {g['truth_rms_radps']:.1e} rad/s): significant on {g['significant']} of "
+              f"{g['axes']} axes; error RMS {g['error_rms_radps']:.1e} rad/s, largest {g['error_max_radps']:.1e}; "
+              f"truth inside the 95 % interval on {g['inside_95']}")
     return 0
 
 

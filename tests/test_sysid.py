@@ -300,11 +300,10 @@ def test_accelerometers_in_g_are_refused_by_name(tmp_path):
 
 
 @pytest.mark.parametrize("bias_std", [0.002, 0.0])
-def test_gyro_biases_are_found_against_the_attitude_and_removed_only_when_significant(tmp_path, bias_std):
+def test_gyro_biases_are_found_against_the_attitude_and_significant_only_where_they_are(tmp_path, bias_std):
     """Kinematic consistency of the IMU's rates with its own attitude: each gyro's bias (synth-drop's draw, std 2e-3
-    rad/s) comes back within 4 of its stated errors and 1e-3 rad/s, removed where significant and always where it
-    is 5 errors from zero; with unbiased gyros nothing is removed. Removing a bias takes it out of the rates and
-    survives a clock shift."""
+    rad/s) comes back within 4 of its stated errors and 1e-3 rad/s, significant by the rule, and always where it
+    is 5 errors from zero; with unbiased gyros none is significant."""
     write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 11,
                          sensors=SensorConfig(rate_bias_std_radps=bias_std))
     f = load_flight(tmp_path / "d")
@@ -313,16 +312,10 @@ def test_gyro_biases_are_found_against_the_attitude_and_removed_only_when_signif
     assert [b.axis for b in est] == ["p", "q", "r"]
     for b, t in zip(est, truth, strict=True):
         assert abs(b.value_radps - t) < min(4.0 * b.se_radps, 1e-3) and b.se_radps >= 2e-4
-        assert b.applied == (abs(b.value_radps) > 3.0 * b.se_radps)
-        if abs(t) > 5.0 * b.se_radps:  # a bias this clear is never left in
-            assert b.applied
-    assert any(b.applied for b in est) == bool(bias_std)
-    before = f.rates_b.copy()
-    bias = np.array([1e-3, -2e-3, 3e-3])
-    f.remove_gyro_bias(bias)
-    assert np.allclose(f.rates_b, before - bias)
-    f.shift_imu(0.1)
-    assert np.allclose(f.gyro_bias_b, bias)
+        assert b.significant == (abs(b.value_radps) > 3.0 * b.se_radps)
+        if abs(t) > 5.0 * b.se_radps:  # a bias this clear is never missed
+            assert b.significant
+    assert any(b.significant for b in est) == bool(bias_std)
 
 
 def test_a_gps_latency_is_judged_against_the_telemetry_clock():
@@ -836,9 +829,9 @@ def test_clock_study_counts_applications_against_the_truth():
     assert max(s[k]["error_max_s"] for k in ("imu_clock_excited", "imu_clock_uncontrolled")) == pytest.approx(
         max(abs(v - 0.12) for v in applied))
     g = s["gyro_bias"]
-    assert g["axes"] == 9 and 0 < g["applied"] <= 9 and g["inside_95"] >= 7
-    left = [(b["value_radps"] if b["applied"] else 0.0) - b["truth_radps"] for r in rows for b in r["gyro_bias"]]
-    assert g["residual_max_radps"] == pytest.approx(max(abs(x) for x in left))
+    assert g["axes"] == 9 and 0 < g["significant"] <= 9 and g["inside_95"] >= 7
+    err = [b["value_radps"] - b["truth_radps"] for r in rows for b in r["gyro_bias"]]
+    assert g["error_max_radps"] == pytest.approx(max(abs(x) for x in err)) and g["error_max_radps"] < 1e-3
     with pytest.raises(SystemExit):
         main(["--gps-latency", "-1"])
     with pytest.raises(SystemExit):

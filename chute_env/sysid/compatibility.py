@@ -238,13 +238,14 @@ GYRO_SYSTEMATIC_RADPS = 2e-4
 
 @dataclass(frozen=True)
 class GyroBias:
-    """One rate gyro's bias (rad/s, measured = true + bias) with its jackknife ``se_radps``, whether it was
-    removed (the module's rule: more than ``Z_APPLY`` standard errors from zero), and why not."""
+    """One rate gyro's bias (rad/s, measured = true + bias) with its jackknife ``se_radps``, whether it is
+    significant (the module's rule: more than ``Z_APPLY`` standard errors from zero), and why not. Reported, not
+    removed from the rates (docs/sysid.md, section 1: removing them was tried in session 26)."""
 
     axis: str
     value_radps: float
     se_radps: float
-    applied: bool
+    significant: bool
     reason: str = ""
 
     def to_json(self) -> dict:
@@ -258,7 +259,7 @@ def estimate_gyro_bias(flight: Flight) -> list[GyroBias]:
     delete-one-segment jackknife error (``GYRO_SYSTEMATIC_RADPS`` in quadrature), each axis judged by the rule. A
     constant attitude bias drops out of the angles' rate; the attitude's noise and the rates' average out over a
     descent. Model-free: no coefficient enters."""
-    if flight._imu_splines[1] is None:
+    if not np.isfinite(flight.rates_b).all():
         return [GyroBias(a, 0.0, math.inf, False, "no body rates") for a in GYRO_AXES]
     w, mismatch = flight.attitude_rate_consistency()
     keep = np.flatnonzero(np.abs(flight.euler[:, 1]) < MAX_PITCH_RAD)

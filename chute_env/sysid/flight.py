@@ -81,7 +81,6 @@ class Flight:
     _gps_splines: tuple = ()  # (position splines, velocity splines), x y z each
     _gps_raw: tuple = ()  # (fix times, positions (m, 3), velocities (m, 3) or None): the fixes as logged
     _accel: tuple = ()  # (IMU stamp times, specific force (m, 3) in {b}, m/s^2) as logged; () without accelerometers
-    gyro_bias_b: np.ndarray = field(default_factory=lambda: np.zeros(3))  # removed from the rates (rad/s, {b})
     gps_latency_s: float = 0.0
     temperature_source: str = "declared"  # "sonde": measured along the flight's altitudes (wind.csv temperature_k)
     temperature_offset_se_k: float | None = None  # its standard error (sonde only)
@@ -107,21 +106,15 @@ class Flight:
         if rate_spl is None:
             self.rates_b, self.yaw_rate_dot = np.full((len(tt), 3), np.nan), np.full(len(tt), np.nan)
         else:
-            self.rates_b = np.stack([s(tt) for s in rate_spl], axis=1) - self.gyro_bias_b
+            self.rates_b = np.stack([s(tt) for s in rate_spl], axis=1)
             self.yaw_rate_dot = rate_spl[2].derivative()(tt)
         self.imu_offset_s = offset_s
         return self
 
-    def remove_gyro_bias(self, bias_b: np.ndarray) -> Flight:
-        """Take a gyro bias (rad/s, {b}: measured = true + bias) out of the body rates, on the IMU clock as it
-        stands."""
-        self.gyro_bias_b = np.asarray(bias_b, dtype=float)
-        return self.shift_imu(self.imu_offset_s)
-
     def attitude_rate_consistency(self) -> tuple[np.ndarray, np.ndarray]:
         """(n, 3, 3) W and (n, 3) W omega_measured - d/dt(roll, pitch, yaw) on the grid: the Euler kinematics of
         the IMU's attitude against its rates (:func:`chute_env.frames.euler_rate_matrix`), whose mean mismatch is
-        W times the gyro bias; the attitude's rate from its smoothing spline, the rates as logged (no bias removed)."""
+        W times the gyro bias; the attitude's rate from its smoothing spline, the rates as logged."""
         eul_spl, rate_spl = self._imu_splines
         tt = self.t + self.imu_offset_s
         eul_dot = np.stack([s.derivative()(tt) for s in eul_spl], axis=1)

@@ -110,18 +110,17 @@ class Split:
     by_time: bool
 
 
-def remove_gyro_biases(flights: list[Flight]) -> dict[str, list]:
-    """Estimate each drop's rate-gyro biases against its own attitude
-    (:func:`chute_env.sysid.compatibility.estimate_gyro_bias`) and remove the significant ones, before the clocks
-    (whose replay starts from the measured rates). Returns {drop: [GyroBias p, q, r]}."""
+def gyro_biases(flights: list[Flight]) -> dict[str, list]:
+    """Each drop's rate-gyro biases against its own attitude (:func:`chute_env.sysid.compatibility.estimate_gyro_bias`),
+    reported with their significance and noted; not removed from the rates (docs/sysid.md, section 1). Returns
+    {drop: [GyroBias p, q, r]}."""
     found = {}
     for f in flights:
         found[f.name] = estimate_gyro_bias(f)
-        f.remove_gyro_bias(np.array([b.value_radps if b.applied else 0.0 for b in found[f.name]]))
         for b in found[f.name]:
             if math.isfinite(b.se_radps):
-                f.notes.append(f"gyro bias {b.axis}: {b.value_radps:+.2e} +- {b.se_radps:.1e} rad/s "
-                               + ("removed" if b.applied else f"not removed ({b.reason})"))
+                f.notes.append(f"gyro bias {b.axis}: {b.value_radps:+.2e} +- {b.se_radps:.1e} rad/s, "
+                               + ("significant; reported, not removed" if b.significant else b.reason))
     return found
 
 
@@ -751,7 +750,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         return parallel_map(executor, fn, arglists, effect_modules)
 
     flights = run_many(_load_named, [(p,) for p in logs])
-    gyro_biases = remove_gyro_biases(flights)
+    biases = gyro_biases(flights)
     clocks, imu_campaign = align_clocks(flights)
     sp = split(flights)
     say(f"{len(flights)} drops: fitting on {sp.fit_names}, held out {sp.heldout_names}"
@@ -814,7 +813,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "imu_time_offset_s": {f.name: f.imu_offset_s for f in flights},
         "gps_latency_s": {f.name: f.gps_latency_s for f in flights},
         "time_shifts": {name: {k: v.to_json() for k, v in c.items()} for name, c in clocks.items()},
-        "gyro_bias": {name: [b.to_json() for b in bs] for name, bs in gyro_biases.items()},
+        "gyro_bias": {name: [b.to_json() for b in bs] for name, bs in biases.items()},
         "imu_clock_campaign": imu_campaign,
         "temperature": _temperature_report(flights),
         "gust_swing": swing,
