@@ -270,7 +270,9 @@ def test_accelerometers_integrate_to_the_gps_velocity(tmp_path):
     err -= err[0]
     assert np.abs(err).max() < 0.05  # m/s; the velocity itself swings by metres a second
     assert np.ptp(f.vel_u, axis=0).min() > 1.0
-    f_b = f._accel[1]
+    tr = read_drop_log(tmp_path / "d").trajectory
+    f_b = np.stack([tr[c] for c in ("ax", "ay", "az")], axis=1)
+    f_b = f_b[np.isfinite(f_b).all(axis=1)]
     assert np.median(f_b[:, 2]) == pytest.approx(-9.80665, abs=0.3)
     assert np.median(np.abs(f_b[:, :2])) < 1.0
 

@@ -7,12 +7,17 @@ another sensor (the telemetry clock is the reference of the commands and of the 
 
 * **IMU clock against telemetry** (IMU stamp = true time + offset): the measured yaw rate against the yaw rate the
   riser telemetry implies through Eq. 23 (:func:`estimate_imu_offset`); only drops with riser activity have one.
-* **GPS latency against the IMU** (GPS stamp = true time + latency): the container's horizontal velocity swings
+* **GPS latency against the IMU** (GPS stamp = true time + latency): where the log has accelerometers, the GPS
+  velocity against the velocity their specific force integrates to (the flight-test kinematic consistency check);
+  otherwise from the swing: the container's horizontal velocity swings
   with the pendulum (Table 3: about 0.11 Hz), and its swing part is the IMU's ``R_ub (omega_b x r_pl)``, the
   velocity of the container about the confluence point from the IMU attitude and rates alone. The canopy's own
   velocity varies slowly (it moves with the air and a large apparent mass), so both high-passed signals carry the
   swing, and the lag that aligns them is the GPS latency against the IMU clock. Model-free: no aerodynamic
   coefficient enters.
+
+The rate gyros' biases are checked the same way, against the IMU's own attitude (:func:`estimate_gyro_bias`):
+reported with their uncertainty and significance, not removed (docs/sysid.md, section 1).
 
 Each estimate carries a delete-one-segment jackknife standard error (the flight cut into ``SEGMENTS`` pieces; the
 lag re-estimated with each piece left out), and the significance rule is one sentence: **a time shift is applied

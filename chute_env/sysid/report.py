@@ -20,8 +20,8 @@
   standard error, correlation, whether it was applied and ``pooled_from``, the drops whose campaign estimate was
   applied, 0 for the drop's own; a GPS latency also its ``reference``, accelerometers or swing, and
   ``alignment_se_s``, the alignment's error before the IMU clock's was added), ``gyro_bias`` (per drop the three
-  gyros' ``axis``, ``value_radps``, ``se_radps``, ``applied``, ``reason``), ``imu_clock_campaign``
-  (``value_s``, ``se_s``, ``drops``, ``chi2_p``,
+  gyros' ``axis``, ``value_radps``, ``se_radps``, ``significant``, ``reason``; reported, not removed),
+  ``imu_clock_campaign`` (``value_s``, ``se_s``, ``drops``, ``chi2_p``,
   ``applied``; null with fewer than two estimates), ``temperature`` (``identifiable``, ``note`` and per drop
   the offset used, its ``source``, sonde or declared, and standard error), ``gust_swing`` (the campaign's
   turbulence ``intensity`` with its ``source``, and ``tilt_floor_rms_deg`` per uncontrolled drop: the gust swing
