@@ -320,6 +320,25 @@ def test_gyro_biases_are_found_against_the_attitude_and_significant_only_where_t
     assert any(b.significant for b in est) == bool(bias_std)
 
 
+def test_the_report_tables_the_sensor_checks_per_drop():
+    """report.md's sensor table: each drop's clocks as value +- error and removed or left (the campaign's where it
+    came from the campaign), the GPS latency's reference, the gyro biases with the significant ones starred."""
+    from chute_env.sysid.report import sensor_lines
+
+    imu = TimeShift(0.118, 0.016, 0.95, True, "its own ...", pooled_from=4).to_json()
+    gps = TimeShift(0.402, 0.02, 0.999, True, reference="accelerometers").to_json()
+    none = TimeShift(0.0, math.inf, 0.0, False, "no riser activity").to_json()
+    rep = {"time_shifts": {"drop_00": {"imu_clock": none, "gps_latency": gps},
+                           "drop_01": {"imu_clock": imu, "gps_latency": gps}},
+           "gyro_bias": {"drop_00": [{"axis": a, "value_radps": v, "se_radps": 2e-4, "significant": abs(v) > 6e-4,
+                                      "reason": ""} for a, v in zip("pqr", (2e-3, 1e-4, -3e-3), strict=True)]}}
+    lines = sensor_lines(rep)
+    assert lines[2] == ("| drop_00 | not estimated | +0.402 +- 0.020 s, removed (accelerometers) | "
+                        "+2.0e-03*, +1.0e-04, -3.0e-03* |")
+    assert lines[3] == ("| drop_01 | +0.118 +- 0.016 s, removed, the campaign's (4 drops) | "
+                        "+0.402 +- 0.020 s, removed (accelerometers) | - |")
+
+
 def test_a_gps_latency_is_judged_against_the_telemetry_clock():
     """The alignment measures the GPS behind the IMU; judged against the telemetry, the IMU clock's error is added:
     an applied IMU offset's standard error, an unapplied one's distance from zero with its error, and with no IMU

@@ -120,6 +120,30 @@ def effect_lines(rep: dict) -> list[str]:
     return lines
 
 
+def _shift_cell(est: dict) -> str:
+    """A clock estimate as a table cell: value +- error (s), and whether it was applied."""
+    if est["se_s"] is None:
+        return "not estimated"
+    pooled = f", the campaign's ({est['pooled_from']} drops)" if est["pooled_from"] else ""
+    return f"{est['value_s']:+.3f} +- {est['se_s']:.3f} s, " + ("removed" + pooled if est["applied"] else "left")
+
+
+def sensor_lines(rep: dict) -> list[str]:
+    """The data-compatibility checks in markdown, one row per drop: the IMU clock against the telemetry, the GPS
+    latency (and what it was aligned against), the rate gyros' biases (reported, not removed)."""
+    lines = ["| drop | IMU clock ahead of telemetry | GPS latency behind the IMU | gyro biases p, q, r (rad/s) |",
+             "|---|---|---|---|"]
+    for name, shifts in rep["time_shifts"].items():
+        gps = shifts["gps_latency"]
+        ref = f" ({gps['reference']})" if gps.get("reference") else ""
+        gyro = ", ".join(f"{b['value_radps']:+.1e}" + ("*" if b["significant"] else "")
+                         for b in rep.get("gyro_bias", {}).get(name, []) if b["se_radps"] is not None) or "-"
+        lines.append(f"| {name} | {_shift_cell(shifts['imu_clock'])} | {_shift_cell(gps)}{ref} | {gyro} |")
+    lines += ["", "A clock shift is removed only when it is more than 3 standard errors from zero (docs/sysid.md, "
+              "section 1); * marks a significant gyro bias."]
+    return lines
+
+
 def markdown(rep: dict) -> str:
     m = rep["metrics"]
     lines = ["# System identification report", "",
@@ -142,6 +166,7 @@ def markdown(rep: dict) -> str:
         floors = ", ".join(f"{k} {v:.2f} deg" for k, v in swing["tilt_floor_rms_deg"].items()) or "none uncontrolled"
         lines += ["", f"Turbulence: {swing['intensity']:.2f} of the MIL-spec light intensity ({swing['source']}); the "
                   f"gust swing under the uncontrolled drops' tilt channel (RMS): {floors}."]
+    lines += ["", "## Sensors: clocks and gyro biases", ""] + sensor_lines(rep)
     lines += ["", "## What remains", ""]
     if rep["unexplained"]:
         lines.append("A significant residual remains that no candidate explains:")
