@@ -277,28 +277,55 @@ def test_accelerometers_integrate_to_the_gps_velocity(tmp_path):
     assert np.median(np.abs(f_b[:, :2])) < 1.0
 
 
-def test_accelerometers_in_g_are_refused_by_name(tmp_path):
-    """A log whose accelerometers are in g (1 where a descent gives 9.81 m/s^2) is refused, naming the columns,
-    the value and the allowed range; a log without them loads, with no accelerometers."""
-    write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 5)
-    path = tmp_path / "d" / "trajectory.csv"
+def _scale_columns(folder, factors: dict[str, float]) -> None:
+    """Multiply trajectory.csv's columns by the given factors (their empty cells kept)."""
+    path = folder / "trajectory.csv"
     lines = path.read_text().splitlines()
     head = lines[0].split(",")
-    cols = [head.index(c) for c in ("ax", "ay", "az")]
     out = [lines[0]]
     for line in lines[1:]:
         cells = line.split(",")
-        for c in cols:
-            if cells[c]:
-                cells[c] = repr(float(cells[c]) / 9.80665)
+        for c, k in factors.items():
+            j = head.index(c)
+            if cells[j]:
+                cells[j] = repr(float(cells[j]) * k)
         out.append(",".join(cells))
     path.write_text("\n".join(out) + "\n")
+
+
+def test_accelerometers_in_g_or_z_up_are_refused_by_name(tmp_path):
+    """A log whose accelerometers are in g (1 where a descent gives 9.81 m/s^2), or in a z-up frame (+9.81 where
+    {b} hangs at -9.81), is refused, naming the columns, the value and the allowed range; a log without them
+    loads, with no accelerometers."""
+    write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 5)
+    keep = (tmp_path / "d" / "trajectory.csv").read_text()
+    _scale_columns(tmp_path / "d", {"ax": 1 / 9.80665, "ay": 1 / 9.80665, "az": 1 / 9.80665})
     with pytest.raises(FlightDataError, match=r"trajectory.csv: columns 'ax', 'ay', 'az': median specific force "
                                               r"0.99\d* m/s\^2; allowed 4.9-14.7 "):
         load_flight(tmp_path / "d")
-    path.write_text("\n".join(",".join(c for j, c in enumerate(line.split(",")) if j not in cols)
-                              for line in lines) + "\n")
+    (tmp_path / "d" / "trajectory.csv").write_text(keep)
+    _scale_columns(tmp_path / "d", {"ay": -1.0, "az": -1.0})
+    with pytest.raises(FlightDataError, match=r"trajectory.csv: column 'az': median 9.\d* m/s\^2; allowed below 0"):
+        load_flight(tmp_path / "d")
+    lines = keep.splitlines()
+    cols = [lines[0].split(",").index(c) for c in ("ax", "ay", "az")]
+    (tmp_path / "d" / "trajectory.csv").write_text(
+        "\n".join(",".join(c for j, c in enumerate(line.split(",")) if j not in cols) for line in lines) + "\n")
     assert not load_flight(tmp_path / "d").has_accelerometers
+
+
+def test_accelerometers_that_do_not_match_the_gps_leave_the_latency_to_the_swing(tmp_path):
+    """x and y swapped (an axis error the gravity check cannot see): the kinematic alignment is weak, so the GPS
+    latency comes from the swing, and the reason says why."""
+    write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 8,
+                         sensors=SensorConfig(imu_time_offset_s=0.0, gps_latency_s=0.4))
+    path = tmp_path / "d" / "trajectory.csv"
+    path.write_text(path.read_text().replace("ax,ay,", "ay,ax,", 1))
+    f = load_flight(tmp_path / "d")
+    o = replay([f], [(0, ((AERO, AERO.values({})),))])[0]
+    est = estimate_gps_latency(f, o)
+    assert est.reference == "swing and replay glide" and "their axes?" in est.reason
+    assert abs(est.value_s - 0.4) < max(0.1, 3.0 * est.se_s)
 
 
 @pytest.mark.parametrize("bias_std", [0.002, 0.0])

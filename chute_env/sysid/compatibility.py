@@ -154,14 +154,22 @@ def estimate_gps_latency(flight: Flight, out: ReplayOutput | None = None) -> Tim
     GPS velocity against the velocity the IMU's specific force integrates to (:meth:`Flight.inertial_velocity`),
     all three axes, both high-passed over ``SWING_HIGHPASS_S`` (which takes out the integration constant and the
     biases' ramp). Model-free and whole: the swing, the gusts' push and the glide the commands cause are all in
-    both. Without them, from the pendulum swing (module docstring); with a replay ``out`` on the telemetry clock,
-    the confluence point's velocity (the glide the commands cause, which the IMU's rates cannot see) is taken
-    from it and added to the reference."""
+    both. Without them, or where their alignment (the three axes together or any one alone) is weaker than
+    ``MIN_CORR``, an axis or frame error the reason names, from the pendulum swing (module docstring); with a
+    replay ``out`` on the telemetry clock, the confluence point's velocity (the glide the commands cause, which
+    the IMU's rates cannot see) is taken from it and added to the reference."""
+    kinematic = None
     if flight.has_accelerometers:
-        ref = flight.inertial_velocity()
-        shift = _latency(flight, ref, 3)
-        return replace(shift, reference="accelerometers")
+        vel = flight.inertial_velocity()
+        kinematic = replace(_latency(flight, vel, 3), reference="accelerometers")
+        # every axis on its own as well: two swapped axes still align on the third
+        axes = [_latency(flight, vel, 1, axis=k).corr for k in range(3)]
+        if kinematic.corr >= MIN_CORR and min(axes) >= MIN_CORR:
+            return kinematic
+        kinematic = replace(kinematic, corr=min([kinematic.corr, *axes]))
     if not np.isfinite(flight.rates_b).all():
+        if kinematic is not None:
+            return kinematic
         return TimeShift(0.0, math.inf, 0.0, False, "no body rates: the swing velocity needs them", reference="swing")
     z_pl = flight.z_payload_m
     ref = payload_arm_u(flight.euler, flight.rates_b, z_pl)[1][:, :2]
@@ -170,7 +178,12 @@ def estimate_gps_latency(flight: Flight, out: ReplayOutput | None = None) -> Tim
         glide = out.vel_u - payload_arm_u(out.euler, out.rates_b, z_pl)[1]
         ref[:n] += glide[:n, :2]
         ref = ref[:n]
-    return replace(_latency(flight, ref, 2), reference="swing" if out is None else "swing and replay glide")
+    swing = replace(_latency(flight, ref, 2), reference="swing" if out is None else "swing and replay glide")
+    if kinematic is not None:  # accelerometers that do not match the GPS: a frame or axis error, said so
+        return replace(swing, reason=swing.reason + ("; " if swing.reason else "") + "the accelerometers align with "
+                       f"the GPS velocity at correlation {kinematic.corr:.2f} only on their worst axis (their axes?): "
+                       "the swing used")
+    return swing
 
 
 def imu_clock_error_s(imu: TimeShift) -> float:
@@ -196,11 +209,12 @@ def gps_against_telemetry(gps: TimeShift, imu: TimeShift) -> TimeShift:
     return replace(judge(gps.value_s, se, gps.corr), reference=gps.reference, alignment_se_s=gps.se_s)
 
 
-def _latency(flight: Flight, ref: np.ndarray, axes: int) -> TimeShift:
-    """The lag that aligns the GPS velocity's first ``axes`` components with the velocity ``ref`` (n, axes) on the
-    grid, both high-passed over ``SWING_HIGHPASS_S``, judged by the rule."""
-    ref = np.stack([highpass(ref[:, j], SWING_HIGHPASS_S) for j in range(axes)], axis=1)
-    d, se, c = lag_estimate(lambda tt: flight.gps_velocity_at(tt)[:, :axes], ref, flight.t[:len(ref)],
+def _latency(flight: Flight, ref: np.ndarray, axes: int, *, axis: int = 0) -> TimeShift:
+    """The lag that aligns the GPS velocity's components ``axis`` .. ``axis + axes - 1`` with the velocity ``ref``
+    (n, 3 or n, axes) on the grid, both high-passed over ``SWING_HIGHPASS_S``, judged by the rule."""
+    cols = slice(axis, axis + axes)
+    ref = np.stack([highpass(ref[:, j], SWING_HIGHPASS_S) for j in range(ref.shape[1])[cols]], axis=1)
+    d, se, c = lag_estimate(lambda tt: flight.gps_velocity_at(tt)[:, cols], ref, flight.t[:len(ref)],
                             highpass_s=SWING_HIGHPASS_S)
     return judge(d, se, c)
 

@@ -447,8 +447,9 @@ ACCEL_G_RANGE = (0.5, 1.5)  # the median |specific force| of a descent, in G0: a
 
 def _accelerometers(tr: dict, tpath: Path, notes: list[str]) -> tuple:
     """(IMU stamp times, specific force (m, 3)) of the rows that carry all three accelerometer columns, or () with
-    a note when the log has none or too few. A median magnitude far from G0 is a unit or frame error (a log in g,
-    or in another unit), refused by name."""
+    a note when the log has none or too few. A median magnitude far from G0 is a unit error (a log in g, or in
+    another unit), and a positive median ``az`` a frame error ({b}'s z points down to the payload, so hanging the
+    accelerometers read about (0, 0, -G0); a z-up IMU frame reads +G0): both refused by name."""
     if not all(c in tr for c in ACCEL_COLUMNS):
         return ()
     f = np.stack([tr[c] for c in ACCEL_COLUMNS], axis=1)
@@ -462,6 +463,11 @@ def _accelerometers(tr: dict, tpath: Path, notes: list[str]) -> tuple:
         raise FlightDataError(f"{tpath}: columns 'ax', 'ay', 'az': median specific force {g * G0:.3g} m/s^2; "
                               f"allowed {lo:.3g}-{hi:.3g} (a descent gives about {G0:.2f}): the accelerometers "
                               f"must be logged in m/s^2")
+    az = float(np.median(f[rows, 2]))
+    if az > 0.0:
+        raise FlightDataError(f"{tpath}: column 'az': median {az:.3g} m/s^2; allowed below 0 (body z points down to "
+                              f"the payload, so a hanging IMU reads about -{G0:.2f}): convert a z-up IMU frame to "
+                              f"{{b}} (docs/drop-log.md)")
     return tr["t"][rows], f[rows]
 
 

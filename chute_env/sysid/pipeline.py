@@ -144,7 +144,7 @@ def align_clocks(flights: list[Flight]) -> tuple[dict[str, dict], dict | None]:
         for what, est in (("IMU clock ahead of telemetry", imu), (gps_what, gps)):
             if est.applied:
                 f.notes.append(f"{what}: {est.value_s:+.3f} +- {est.se_s:.3f} s (correlation {est.corr:.2f}"
-                               + (f"; {est.reason}" if est.pooled_from else "") + "); removed")
+                               + (f"; {est.reason}" if est.reason else "") + "); removed")
             elif math.isfinite(est.se_s):
                 f.notes.append(f"{what}: {est.value_s:+.3f} +- {est.se_s:.3f} s not applied ({est.reason})")
             else:
