@@ -316,7 +316,7 @@ def test_accelerometers_in_g_or_z_up_are_refused_by_name(tmp_path):
 
 def test_accelerometers_that_do_not_match_the_gps_leave_the_latency_to_the_swing(tmp_path):
     """x and y swapped (an axis error the gravity check cannot see): the kinematic alignment is weak, so the GPS
-    latency comes from the swing, and the reason says why."""
+    latency comes from the swing, and the reason says why; with no rates to swing by, it is not applied."""
     write_synthetic_drop(tmp_path / "d", SCENARIO, make_controller("excite"), "excite", 8,
                          sensors=SensorConfig(imu_time_offset_s=0.0, gps_latency_s=0.4))
     path = tmp_path / "d" / "trajectory.csv"
@@ -326,6 +326,13 @@ def test_accelerometers_that_do_not_match_the_gps_leave_the_latency_to_the_swing
     est = estimate_gps_latency(f, o)
     assert est.reference == "swing and replay glide" and "their axes?" in est.reason
     assert abs(est.value_s - 0.4) < max(0.1, 3.0 * est.se_s)
+    # without rates there is no swing to fall back on: the weak kinematic alignment is reported, not applied
+    lines = path.read_text().splitlines()
+    cols = [lines[0].split(",").index(c) for c in ("p", "q", "r")]
+    path.write_text("\n".join(",".join(c for j, c in enumerate(line.split(",")) if j not in cols)
+                              for line in lines) + "\n")
+    est = estimate_gps_latency(load_flight(tmp_path / "d"))
+    assert est.reference == "accelerometers" and est.corr < 0.85 and not est.applied
 
 
 @pytest.mark.parametrize("bias_std", [0.002, 0.0])

@@ -32,7 +32,7 @@ from scipy.ndimage import median_filter
 
 from chute_env import __version__
 from chute_env.actuators import pressure_from_relative_length
-from chute_env.droplog import TRAJECTORY_COLUMNS, write_drop_log
+from chute_env.droplog import ACCEL_COLUMNS, TRAJECTORY_COLUMNS, write_drop_log
 from chute_env.fileio import sha256_of
 from chute_env.importers.records import LogImportError, RawLog, check_raw_log
 from chute_env.params import SystemParams
@@ -220,7 +220,7 @@ def _sensor_series(raw: RawLog, t0: float, t_end: float, actuator_map: dict | No
         series.append((tr, {c: r[c] for c in ("p", "q", "r")}))
     if raw.accel is not None:
         tr, a, _ = _window(raw.accel, t0, t_end)
-        series.append((tr, {c: a[c] for c in ("ax", "ay", "az")}))
+        series.append((tr, {c: a[c] for c in ACCEL_COLUMNS}))
     if actuator_map is None:
         assumptions.append("no actuator map: no riser telemetry; action 0 (uncontrolled) at release")
         return series + [(np.array([0.0]), {"action": np.array([0.0])})]

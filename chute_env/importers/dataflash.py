@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from chute_env.droplog import ACCEL_COLUMNS
 from chute_env.importers.records import LogImportError, RawLog, Series
 
 HEAD = b"\xa3\x95"
@@ -125,7 +126,7 @@ def read_dataflash(path: Path, *, allow_truncated: bool = False) -> RawLog:
                            {c: imu[f"Gyr{a}"][first] for c, a in zip("pqr", "XYZ", strict=True)})
         if all(f"Acc{a}" in imu for a in "XYZ"):  # FRD, m/s^2
             raw.accel = Series(imu["TimeUS"][first] * 1e-6,
-                               {c: imu[f"Acc{a}"][first] for c, a in zip(("ax", "ay", "az"), "XYZ", strict=True)})
+                               {c: imu[f"Acc{a}"][first] for c, a in zip(ACCEL_COLUMNS, "XYZ", strict=True)})
     rc = msgs["RCOU"]
     if rc is not None:
         raw.actuators = Series(rc["TimeUS"] * 1e-6, {c: v for c, v in rc.items() if c[:1] == "C" and c[1:].isdigit()})

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from chute_env.droplog import ACCEL_COLUMNS
 from chute_env.importers.records import LogImportError, RawLog, Series, read_text_lines, text_number
 
 FLYSIGHT_FIELDS = ("time", "lat", "lon", "hMSL", "velN", "velE", "velD")
@@ -134,7 +135,7 @@ def read_csv(path: Path, columns) -> RawLog:
     angle = math.pi / 180.0 if columns.angle_unit == "deg" else 1.0
     raw = RawLog(path=path, format="csv", gps=gps, utc_at_clock_zero_s=utc,
                  attitude=series(["roll", "pitch", "yaw"], angle), rates=series(["p", "q", "r"], angle),
-                 accel=series(["ax", "ay", "az"]), notes=[f"CSV: columns {wanted}"])
+                 accel=series(list(ACCEL_COLUMNS)), notes=[f"CSV: columns {wanted}"])
     outputs = [f for f in arr if f.startswith("output:")]
     if outputs:
         m = np.all([np.isfinite(arr[f]) for f in outputs], axis=0)

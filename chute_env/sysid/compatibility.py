@@ -166,7 +166,9 @@ def estimate_gps_latency(flight: Flight, out: ReplayOutput | None = None) -> Tim
         axes = [_latency(flight, vel, 1, axis=k).corr for k in range(3)]
         if kinematic.corr >= MIN_CORR and min(axes) >= MIN_CORR:
             return kinematic
-        kinematic = replace(kinematic, corr=min([kinematic.corr, *axes]))
+        # judged again at its worst correlation: without rates to fall back on, it is what is reported
+        kinematic = replace(judge(kinematic.value_s, kinematic.se_s, min([kinematic.corr, *axes])),
+                            reference="accelerometers")
     if not np.isfinite(flight.rates_b).all():
         if kinematic is not None:
             return kinematic
@@ -210,10 +212,10 @@ def gps_against_telemetry(gps: TimeShift, imu: TimeShift) -> TimeShift:
 
 
 def _latency(flight: Flight, ref: np.ndarray, axes: int, *, axis: int = 0) -> TimeShift:
-    """The lag that aligns the GPS velocity's components ``axis`` .. ``axis + axes - 1`` with the velocity ``ref``
-    (n, 3 or n, axes) on the grid, both high-passed over ``SWING_HIGHPASS_S``, judged by the rule."""
+    """The lag that aligns the GPS velocity's components ``axis`` .. ``axis + axes - 1`` with the same columns of
+    the velocity ``ref`` on the grid, both high-passed over ``SWING_HIGHPASS_S``, judged by the rule."""
     cols = slice(axis, axis + axes)
-    ref = np.stack([highpass(ref[:, j], SWING_HIGHPASS_S) for j in range(ref.shape[1])[cols]], axis=1)
+    ref = np.stack([highpass(c, SWING_HIGHPASS_S) for c in ref[:, cols].T], axis=1)
     d, se, c = lag_estimate(lambda tt: flight.gps_velocity_at(tt)[:, cols], ref, flight.t[:len(ref)],
                             highpass_s=SWING_HIGHPASS_S)
     return judge(d, se, c)

@@ -115,12 +115,10 @@ class Flight:
         """(n, 3, 3) W and (n, 3) W omega_measured - d/dt(roll, pitch, yaw) on the grid: the Euler kinematics of
         the IMU's attitude against its rates (:func:`chute_env.frames.euler_rate_matrix`), whose mean mismatch is
         W times the gyro bias; the attitude's rate from its smoothing spline, the rates as logged."""
-        eul_spl, rate_spl = self._imu_splines
         tt = self.t + self.imu_offset_s
-        eul_dot = np.stack([s.derivative()(tt) for s in eul_spl], axis=1)
+        eul_dot = np.stack([s.derivative()(tt) for s in self._imu_splines[0]], axis=1)
         w = euler_rate_matrix(self.euler[:, 0], self.euler[:, 1])
-        omega = np.stack([s(tt) for s in rate_spl], axis=1)
-        return w, np.einsum("nij,nj->ni", w, omega) - eul_dot
+        return w, np.einsum("nij,nj->ni", w, self.rates_b) - eul_dot
 
     @property
     def has_accelerometers(self) -> bool:
