@@ -146,20 +146,36 @@ def _measured_temperature(rep: dict, paths: list[Path]) -> list[dict]:
     return out
 
 
+# A held-out innovation mean square counts as in excess of the noise model's 1 above this: about three standard
+# deviations of a white mean square over two held-out drops' 600-1,200 innovations (sqrt(2 / n) = 0.04-0.06).
+INNOVATION_EXCESS_MIN = 0.15
+
+
+def innovation_halved(before: dict, after: dict) -> bool | None:
+    """Whether the held-out vertical innovations' mean square in excess of 1 (what the model and the day's
+    turbulence do not explain) is at least halved; None where there was no excess to halve (or no innovations)."""
+    if "innovation_rms" not in before or "innovation_rms" not in after:
+        return None
+    excess0, excess1 = before["innovation_rms"] ** 2 - 1.0, after["innovation_rms"] ** 2 - 1.0
+    return None if excess0 < INNOVATION_EXCESS_MIN else bool(excess1 <= 0.5 * excess0)
+
+
 def summarize(rows: list[dict]) -> str:
     """Markdown table: per case, how often the injected effects were named (for 'none' and user effects: nothing
-    claimed), held-out metrics before -> after (medians), runs with position RMS at least halved, parameters
+    claimed), held-out metrics before -> after (medians), runs with position RMS at least halved, runs whose
+    held-out innovation excess is halved (:func:`innovation_halved`) of those that had one, parameters
     inside their 95 % intervals, runs reported unexplained, and campaigns that could not be identified (a drop the
     simulator could not fly or the loader refused: counted as runs, named in none; the metrics are over the
     others)."""
     lines = ["| case | runs | named | position RMS (m) | descent-rate RMS (m/s) | heading RMS (deg) | "
-             "touchdown miss (m) | position halved | params in ci95 | k_CD0 in ci95 | innovation RMS | unexplained | "
-             "not identified |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "touchdown miss (m) | position halved | params in ci95 | k_CD0 in ci95 | innovation RMS | "
+             "innovation excess halved | unexplained | not identified |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for case in dict.fromkeys(r["case"] for r in rows):
         every = [r for r in rows if r["case"] == case]
         rs = [r for r in every if "rejected" not in r]
         if not rs:
-            lines.append(f"| {case} | {len(every)} | 0 |" + " - |" * 9 + f" {len(every)} |")
+            lines.append(f"| {case} | {len(every)} | 0 |" + " - |" * 10 + f" {len(every)} |")
             continue
 
         def med(k, rs=rs):
@@ -172,9 +188,11 @@ def summarize(rows: list[dict]) -> str:
         k_in = sum(r["k_cd0"]["inside"] for r in rs if not r["injected"]) if "k_cd0" in rs[0] else 0
         k_of = sum(1 for r in rs if not r["injected"]) if "k_cd0" in rs[0] else 0
         nu = med("innovation_rms") if "innovation_rms" in rs[0]["heldout_after"] else "-"
+        excess = [h for r in rs if (h := innovation_halved(r["heldout_before"], r["heldout_after"])) is not None]
         lines.append(f"| {case} | {len(every)} | {sum(r['named'] for r in rs)} | {med('position_rms_m')} | "
                      f"{med('descent_rate_rms_mps')} | {med('heading_rms_deg')} | {med('touchdown_miss_m')} | "
                      f"{halved} | {sum(p['inside'] for p in ps)}/{len(ps)} | {k_in}/{k_of} | {nu} | "
+                     f"{sum(excess)}/{len(excess)} | "
                      f"{sum(r['unexplained'] for r in rs)} | {len(every) - len(rs)} |")
     return "\n".join(lines) + "\n"
 

@@ -172,3 +172,27 @@ def test_smoothed_vertical_air_follows_a_thermal(tmp_path):
     err = est["w_up"] - true_w
     assert np.sqrt(np.mean(err**2)) < 0.3
     assert np.corrcoef(est["w_up"], true_w)[0, 1] > 0.8
+
+
+def test_innovation_metric_is_not_swamped_by_the_gusts_and_sees_a_missing_thermal(tmp_path):
+    """The held-out metric of both methods (pipeline._metrics): two drops in the `sysid` scenario's turbulence
+    through a 3 m/s thermal, the noise fitted to the true structure's residuals. The true structure's vertical
+    innovations have about unit RMS; without the thermal their mean square's excess over 1 is large, and the
+    study counts it halved by the thermal (eval.sysid_study.innovation_halved)."""
+    from chute_env.effects import EFFECTS
+    from chute_env.eval.sysid_study import innovation_halved
+    from chute_env.sysid.fit import Term
+    from chute_env.sysid.pipeline import _metrics
+
+    sc = load_scenario("sysid")
+    thermal = parse_effect("vertical_air:w_peak_mps=3.0,radius_m=700")
+    for k in range(2):
+        write_synthetic_drop(tmp_path / f"d{k}", sc, make_controller("none"), "none", 41 + k, effects=[thermal])
+    data = Dataset([load_flight(tmp_path / f"d{k}") for k in range(2)])
+    eff = EFFECTS["vertical_air"]
+    true = Structure.base({}).with_term(Term(eff, eff.values({"w_peak_mps": 3.0, "radius_m": 700.0}), ()))
+    noise = fe.fit_noise(data.residual_sets([true], errors=True)[0], fe.response_times(data.flights[0], true.effects()))
+    with_it, without = _metrics(data, true, noise), _metrics(data, Structure.base({}), noise)
+    assert 0.8 < with_it["innovation_rms"] < 1.2
+    assert without["innovation_rms"] ** 2 - 1.0 > 2.0 * abs(with_it["innovation_rms"] ** 2 - 1.0) + 0.15
+    assert innovation_halved(without, with_it) is True and innovation_halved(with_it, without) is None

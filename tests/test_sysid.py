@@ -503,7 +503,10 @@ def test_sysid_names_an_undeclared_yaw_bias_and_cuts_the_heading_error(yaw_bias_
     for block in ("fit", "heldout"):
         assert m["after"][block]["heading_rms_deg"] < 0.5 * m["before"][block]["heading_rms_deg"]
         assert set(m["after"][block]) == {"position_rms_m", "descent_rate_rms_mps", "heading_rms_deg",
-                                          "touchdown_miss_m"}
+                                          "touchdown_miss_m", "innovation_rms"}
+    # the bias is a yaw moment: the vertical innovations, whitened by the final structure's noise, stay near 1
+    assert 0.7 < m["after"]["heldout"]["innovation_rms"] < 1.5 and rep["method"] == "output-error"
+    assert rep["metric_noise_model"]["vertical"]["intensity"] > 0
     on_disk = json.loads((tmp_path / "report" / "report.json").read_text())
     assert on_disk["effects"] == rep["effects"] and isinstance(on_disk["unexplained"], bool)
     for name in ("report.md", "residuals.png", "sysid.rrd"):

@@ -11,7 +11,9 @@
 - ``unexplained``: true when a significant residual structure remains that no candidate explains, with
   ``remaining`` (its signature, in words) and ``sparse_regression``;
 - ``metrics``: ``before`` / ``after``, each with ``fit`` and ``heldout`` blocks of ``position_rms_m``,
-  ``descent_rate_rms_mps``, ``heading_rms_deg``, ``touchdown_miss_m``;
+  ``descent_rate_rms_mps``, ``heading_rms_deg``, ``touchdown_miss_m`` and ``innovation_rms`` (the vertical
+  innovations of the gust filter, whitened by ``metric_noise_model``, the noise fitted to the final structure's
+  fitting drops, for either method: about 1 where the model and the day's turbulence explain a drop);
 - ``residual_tests`` (whiteness, spectral peak, command cross-correlation; before / after on the held-out drops;
   ``pooled_input_xcorr_after``: per channel and input the cross-correlation pooled over every controlled drop,
   ``{"rho", "lag_s", "band99", "explained", "drops", "same_sign"}``, which ``unexplained`` reads),
@@ -44,7 +46,7 @@ from chute_env.sysid.fit import Dataset, Structure
 from chute_env.sysid.replay import replay
 from chute_env.sysid.residuals import channels, tilt_envelope
 
-METRIC_NAMES = ("position_rms_m", "descent_rate_rms_mps", "heading_rms_deg", "touchdown_miss_m")
+METRIC_NAMES = ("position_rms_m", "descent_rate_rms_mps", "heading_rms_deg", "touchdown_miss_m", "innovation_rms")
 
 
 def replay_columns(data: Dataset, structure: Structure) -> list[dict]:
@@ -160,7 +162,9 @@ def markdown(rep: dict) -> str:
     for k in METRIC_NAMES:
         lines.append(f"| {k} | {m['before']['fit'][k]:.3g} | {m['after']['fit'][k]:.3g} | "
                      f"{m['before']['heldout'][k]:.3g} | {m['after']['heldout'][k]:.3g} |")
-    lines += ["", "Positions use the horizontal wind reconstructed from each drop's GPS track (docs/sysid.md)."]
+    lines += ["", "Positions use the horizontal wind reconstructed from each drop's GPS track (docs/sysid.md). "
+              "innovation_rms is that of the gust filter's vertical innovations, about 1 where the model and the "
+              "day's turbulence explain the drops: the gusts' drift, which swamps the position, does not swamp it."]
     swing = rep.get("gust_swing")
     if swing:
         floors = ", ".join(f"{k} {v:.2f} deg" for k, v in swing["tilt_floor_rms_deg"].items()) or "none uncontrolled"
