@@ -66,9 +66,9 @@ def summarize(rows: list[dict], truth: dict[str, float]) -> dict:
     biases = [b for r in rows for b in r.get("gyro_bias", []) if b["se_radps"] is not None]
     if biases:
         err = np.array([b["value_radps"] - b["truth_radps"] for b in biases])
-        truth = np.array([b["truth_radps"] for b in biases])
+        true_b = np.array([b["truth_radps"] for b in biases])
         out["gyro_bias"] = {"axes": len(biases), "significant": int(sum(b["significant"] for b in biases)),
-                            "truth_rms_radps": float(np.sqrt(np.mean(truth**2))),
+                            "truth_rms_radps": float(np.sqrt(np.mean(true_b**2))),
                             "error_rms_radps": float(np.sqrt(np.mean(err**2))),
                             "error_max_radps": float(np.abs(err).max()),
                             "inside_95": int(np.sum(np.abs(err) < 1.96 * np.array([b["se_radps"] for b in biases])))}

@@ -192,7 +192,7 @@ def test_innovation_metric_is_not_swamped_by_the_gusts_and_sees_a_missing_therma
     eff = EFFECTS["vertical_air"]
     true = Structure.base({}).with_term(Term(eff, eff.values({"w_peak_mps": 3.0, "radius_m": 700.0}), ()))
     noise = fe.fit_noise(data.residual_sets([true], errors=True)[0], fe.response_times(data.flights[0], true.effects()))
-    with_it, without = _metrics(data, true, noise), _metrics(data, Structure.base({}), noise)
+    with_it, without = _metrics(data, [true, Structure.base({})], noise)
     assert 0.8 < with_it["innovation_rms"] < 1.2
     assert without["innovation_rms"] ** 2 - 1.0 > 2.0 * abs(with_it["innovation_rms"] ** 2 - 1.0) + 0.15
     assert innovation_halved(without, with_it) is True and innovation_halved(with_it, without) is None

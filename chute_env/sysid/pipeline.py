@@ -379,11 +379,12 @@ def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: 
             "params": dict(res.structure.terms[-1].values)}
 
 
-def _metrics(data: Dataset, structure: Structure, noise: fe.NoiseModel) -> dict:
-    """The drops' metrics under ``structure``, the vertical innovations' RMS among them, whitened by ``noise`` (the
-    same noise for every structure compared, so the metric measures the model, not the noise estimate)."""
-    rows = dataclasses.replace(data, noise=noise).residual_sets([structure])[0]
-    return mean_metrics([metrics(r) for r in rows])
+def _metrics(data: Dataset, structures: list[Structure], noise: fe.NoiseModel) -> list[dict]:
+    """The drops' metrics under each of ``structures`` (one batched replay), the vertical innovations' RMS among
+    them, whitened by ``noise`` (the same noise for every structure compared, so the metric measures the model, not
+    the noise estimate)."""
+    sets = dataclasses.replace(data, noise=noise).residual_sets(structures)
+    return [mean_metrics([metrics(r) for r in rows]) for rows in sets]
 
 
 def residual_tests(data: Dataset, structure: Structure, rows: list[dict] | None = None) -> dict:
@@ -811,6 +812,8 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
     # The held-out metric turbulence does not swamp, for both methods: the vertical innovations of the gust filter,
     # its noise that of the final structure (output error fits it here; the filter-error method already has).
     metric_noise = sp.fit.noise if sp.fit.noise is not None else _fit_noise(sp, final, noise)
+    before_after = {k: _metrics(data, [baseline, final], metric_noise) for k, data in (("fit", sp.fit),
+                                                                                         ("heldout", sp.heldout))}
     return SysidResult({
         "method": method,
         "noise_model": None if sp.fit.noise is None else sp.fit.noise.to_json(),
@@ -832,9 +835,7 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
         "attribution": rounds,
         "sparse_regression": sparse,
         "metric_noise_model": metric_noise.to_json(),
-        "metrics": {when: {k: _metrics(data, structure, metric_noise) for k, data in (("fit", sp.fit),
-                                                                                   ("heldout", sp.heldout))}
-                    for when, structure in (("before", baseline), ("after", final))},
+        "metrics": {when: {k: m[j] for k, m in before_after.items()} for j, when in enumerate(("before", "after"))},
         "residual_tests": {"before": residual_tests(sp.heldout, baseline), "after": tests_after["heldout"],
                            "pooled_input_xcorr_after": pooled},
         "channel_scales": scales,
