@@ -54,7 +54,7 @@ USER_MODULE = Path(__file__).resolve().parents[1] / "examples" / "user_effects.p
 
 # What a study row keeps of each round's candidates: the evidence every attribution rule reads.
 ATTRIBUTION_KEYS = ("name", "err_heldout", "err_channel_max", "direct_share", "err_direct_by_drop", "direct_channels",
-                    "f_p", "worse_p", "worse_channel", "claimable")
+                    "f_p", "worse_p", "worse_channel", "gain_p", "gain_channel", "whittle", "claimable")
 LIBRARY = tuple(EFFECTS)  # the candidates: the package's library, before any user module registers
 
 

@@ -734,6 +734,9 @@ def test_a_channel_or_drop_made_significantly_worse_vetoes_a_claim():
     assert not claimable(good | {"err_direct_by_drop": [-0.01, 0.4]})
     assert not claimable(good | {"err_direct_by_drop": [0.0, 0.0]})
     assert not claimable(good | {"direct_share": 0.2})  # the gain is the refit's, not the effect's
+    small = good | {"err_channel_max": 0.2, "err_heldout": -0.01}  # under the fixed thresholds ...
+    assert not claimable(small) and not claimable(small | {"gain_p": 0.01})
+    assert claimable(small | {"gain_p": 1e-4})  # ... but significant in one channel's whitened power
 
 
 def test_an_effects_own_gain_is_measured_in_its_signature_channels():
@@ -894,3 +897,56 @@ def test_clock_study_counts_applications_against_the_truth():
         main(["--gps-latency", "-1"])
     with pytest.raises(SystemExit):
         main(["--gyro-bias-std", "1"])
+
+
+def _null_pairs_p(make_residual, make_change, trials: int, seed: int) -> np.ndarray:
+    """One-sided p of the Whittle gain (summed over two held-out drops of 350 samples, over its null deviation) of
+    ``trials`` simulated candidates whose change explains nothing of the residual."""
+    from scipy import stats
+
+    from chute_env.sysid.residuals import whittle_gain
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(trials):
+        parts = [whittle_gain(r, r - make_change(rng, r)) for r in (make_residual(rng) for _ in range(2))]
+        gain, var = sum(p[0] for p in parts), sum(p[1] for p in parts)
+        out.append(stats.norm.sf(gain / math.sqrt(var)))
+    return np.array(out)
+
+
+def test_the_held_out_whittle_gain_is_calibrated_on_drifting_residuals_and_finds_a_line():
+    """whittle_gain: a candidate's change that explains nothing is rarely significant, whether the residual is a
+    random walk (the altitude's gust drift) and the change smooth (a drag factor), or the residual coloured and the
+    change an oscillation; gain_p finds a line the candidate removes where the channel's summed cost falls by only
+    21 +- 3 % (under ERR_MIN's 30 %; the line holds 31 +- 7 % of the whitened power, over WHITENED_ERR_MIN)."""
+    from scipy import signal
+
+    from chute_env.sysid.pipeline import GAIN_P, gain_p, whittle_channels
+
+    n, t = 350, np.arange(350) * 0.5
+
+    def walk(rng):
+        return np.cumsum(rng.standard_normal(n))
+
+    def coloured(rng):
+        return signal.lfilter([math.sqrt(1 - 0.9**2)], [1, -0.9], rng.standard_normal(n))
+
+    def smooth(rng, r):
+        return 0.1 * r.std() * (rng.standard_normal() + rng.standard_normal() * t / t[-1])
+
+    def wave(rng, r):
+        return 0.1 * r.std() * np.sin(2 * np.pi * 0.2 * t + rng.uniform(0, 2 * np.pi))
+
+    assert np.mean(_null_pairs_p(walk, smooth, 300, 1) < 0.01) <= 0.02
+    assert np.mean(_null_pairs_p(coloured, smooth, 300, 2) < 0.01) <= 0.02
+    assert np.mean(_null_pairs_p(coloured, wave, 300, 3) < 0.01) <= 0.03
+    rng = np.random.default_rng(4)
+    ps = []
+    for _ in range(100):
+        lines = [0.7 * np.sin(2 * np.pi * 0.2 * t + rng.uniform(0, 2 * np.pi)) for _ in range(2)]
+        r1 = [coloured(rng) for _ in range(2)]
+        ho0 = {"vz_hp": 1.0, "_scaled": [{"vz_hp": a + b} for a, b in zip(r1, lines, strict=True)]}
+        ps.append(gain_p(whittle_channels({"_scaled": [{"vz_hp": r} for r in r1]}, ho0)))
+    assert all(c in ("vz_hp", None) for _, c in ps)
+    assert np.mean([p <= GAIN_P for p, _ in ps]) >= 0.9

@@ -13,7 +13,9 @@
    error-reduction ratio ERR = 1 - J_heldout(with) / J_heldout(without) is measured on the held-out drops (or the
    held-out last ``HOLDOUT_TIME_FRACTION`` of a single drop), over all channels and per channel. The best
    candidate is kept when ERR >= ``ERR_TOTAL_CLAIM`` overall or >= ``ERR_MIN`` in one channel (an effect may
-   touch two channels of a dozen), the overall ERR is at least ``ERR_TOTAL_MIN``, every held-out drop's cost
+   touch two channels of a dozen), the overall ERR is at least ``ERR_TOTAL_MIN`` (or, in place of those size
+   rules, in one channel it takes ``WHITENED_ERR_MIN`` of the held-out residual's power whitened by its own
+   spectrum, with a Whittle likelihood gain significant at ``GAIN_P``: :func:`gain_p`), every held-out drop's cost
    falls (an effect of the system or the day shows in every drop that meets it; a fit to one drop's gusts that
    happens to suit another does not) because of the effect itself (switched off on the held-out drops, with the
    other fitted values kept, the cost must rise: a candidate that only absorbs one fitting drop's oddity helps
@@ -61,11 +63,13 @@ from chute_env.sysid.residuals import (
     metrics,
     pooled_xcorr,
     residual_scales,
+    scale_of,
     spectral_peak,
     tilt_envelope,
     tilt_floor,
     vertical_air_needed,
     whiteness,
+    whittle_gain,
 )
 from chute_env.sysid.sparse import sparse_residual_model
 
@@ -75,6 +79,8 @@ ERR_TOTAL_MIN = 0.01  # and the held-out cost over all channels must fall at lea
 F_P = 1e-3
 WORSE_P = 0.01  # a held-out channel or drop whose cost rises with a variance-ratio p below this vetoes the claim
 DIRECT_SHARE = 0.5  # the share of the held-out gain that must be the effect's own, not the other parameters' refit
+GAIN_P = 1e-3  # ... or, in one channel holding WHITENED_ERR_MIN of the whitened power, the Whittle gain's p below this
+WHITENED_ERR_MIN = 0.2
 ACTS = 1e-6  # relative change of a held-out drop's cost when the effect is switched off: below it, it does not act
 MAX_EFFECTS = 3
 HOLDOUT_TIME_FRACTION = 0.4
@@ -211,7 +217,8 @@ def f_test(j0: float, j1: float, p_extra: int, n_eff: float, p_total: int) -> fl
 
 def claimable(r: dict) -> bool:
     """The held-out evidence suffices: the cost falls by ``ERR_MIN`` in the candidate's best channel or by
-    ``ERR_TOTAL_CLAIM`` over all channels, and by at least ``ERR_TOTAL_MIN`` overall; in every held-out drop the
+    ``ERR_TOTAL_CLAIM`` over all channels, and by at least ``ERR_TOTAL_MIN`` overall, or else the whitened gain of
+    :func:`gain_p` is significant at ``GAIN_P`` (a line a few percent of a gust-filled cost); in every held-out drop the
     effect acts on (switching it off there changes the cost by more than ``ACTS``), and in one at least, the effect
     itself lowers the cost; at least ``DIRECT_SHARE`` of the held-out gain is the effect's own (switching it off
     on the held-out drops gives back that much of it), not the refit of the other parameters; and no held-out
@@ -219,8 +226,9 @@ def claimable(r: dict) -> bool:
     on an uncontrolled drop, and the refitted k_CD0 may cost such a drop a little: that is no evidence against the
     effect, a significant rise is."""
     acting = [d for d in r["err_direct_by_drop"] if abs(d) > ACTS]
-    return ((r["err_channel_max"] >= ERR_MIN or r["err_heldout"] >= ERR_TOTAL_CLAIM)
-            and r["err_heldout"] >= ERR_TOTAL_MIN and bool(acting) and min(acting) > 0.0
+    sized = ((r["err_channel_max"] >= ERR_MIN or r["err_heldout"] >= ERR_TOTAL_CLAIM)
+             and r["err_heldout"] >= ERR_TOTAL_MIN)
+    return ((sized or r.get("gain_p", 1.0) <= GAIN_P) and bool(acting) and min(acting) > 0.0
             and r["direct_share"] >= DIRECT_SHARE and r["f_p"] <= F_P and r["worse_p"] >= WORSE_P)
 
 
@@ -281,6 +289,7 @@ def _heldout_costs(sp: Split, structure: Structure) -> dict:
     rows = sp.heldout.residual_sets([structure])[0]
     per = [channel_costs([r], sp.heldout.scales) for r in rows]
     out = _totals(per)
+    out["_scaled"] = [{c: r[c] / scale_of(c, sp.heldout.scales) for c in cc} for r, cc in zip(rows, per, strict=True)]
     n_eff = [{c: fitmod.effective_samples(r[c][np.isfinite(r[c])]) for c in cc}
              for r, cc in zip(rows, per, strict=True)]
     out["_n_live"] = [{c: int(np.isfinite(r[c]).sum()) for c in cc} for r, cc in zip(rows, per, strict=True)]
@@ -327,6 +336,35 @@ def worse_p(ho: dict, ho0: dict) -> tuple[float, str | None]:
     return min(rising, key=lambda t: t[0]) if rising else (1.0, None)
 
 
+def whittle_channels(ho: dict, ho0: dict) -> dict[str, list[float]]:
+    """{channel: [gain, null variance, reference power]}: the Whittle comparison of a candidate's held-out residuals
+    (``ho``) with the reference's (``ho0``) in each channel (:func:`chute_env.sysid.residuals.whittle_gain`), summed
+    over the held-out drops."""
+    out = {}
+    for c in (c for c in ho0 if not c.startswith("_")):
+        parts = [whittle_gain(r0[c], r1[c]) for r1, r0 in zip(ho["_scaled"], ho0["_scaled"], strict=True)
+                 if c in r0 and c in r1]
+        out[c] = [sum(p[i] for p in parts) for i in range(3)]
+    return out
+
+
+def gain_p(whittle: dict[str, list[float]]) -> tuple[float, str | None]:
+    """(p, channel): among the held-out channels where the candidate explains at least ``WHITENED_ERR_MIN`` of the
+    reference's whitened power (:func:`whittle_channels`: gain over reference power), the smallest one-sided
+    p-value of its Whittle gain over the gain's null deviation, read as a standard normal; (1.0, None) where no
+    channel qualifies. The size floor is there because a fitted candidate's change is not independent of the
+    residual it was fitted against: on development campaigns (seeds 8500-8502 at 0.3 of the MIL-spec level, 8600-8602
+    at 1.0) wrong candidates that met every other rule reached p < 1e-5 on 0.2-14 % of a channel's whitened power
+    (the yaw rate's, a position's), the breathing the fixed thresholds missed 26-43 %."""
+    best: tuple[float, str | None] = (1.0, None)
+    for c, (gain, var, ref) in whittle.items():
+        if gain > 0.0 and var > 0.0 and ref > 0.0 and gain / ref >= WHITENED_ERR_MIN:
+            p = float(stats.norm.sf(gain / math.sqrt(var)))
+            if p < best[0]:
+                best = (p, c)
+    return best
+
+
 def direct_channels(effect, ho: dict) -> list[str]:
     """The held-out cost channels in which a candidate's own gain is measured: the effect's ``signature``
     (:class:`chute_env.effects.Effect`) where the costs ``ho`` have any of it, else all of them. A vented riser's drag
@@ -369,8 +407,12 @@ def evaluate_candidate(sp: Split, current: Structure, cand, j_fit0: float, ho0: 
     share = (sum(off_0) - sum(on_0)) / gain if gain > 0 else 0.0
     p = f_test(j_fit0, res.cost, len(cand.free), res.n_eff, len(res.structure.free))
     p_worse, worse_where = worse_p(ho, ho0)
-    return {"name": cand.effect.name, "structure": res.structure, "fit_cost": res.cost, "heldout_cost": j_ho,
-            "heldout_channels": ho, "err_heldout": 1.0 - j_ho / j_ho0 if j_ho0 > 0 else 0.0,
+    whittle = whittle_channels(ho_own, ho0)
+    p_gain, gain_where = gain_p(whittle)
+    return {"gain_p": p_gain, "gain_channel": gain_where, "whittle": whittle,
+            "name": cand.effect.name, "structure": res.structure, "fit_cost": res.cost, "heldout_cost": j_ho,
+            "heldout_channels": {k: v for k, v in ho.items() if k != "_scaled"},
+            "err_heldout": 1.0 - j_ho / j_ho0 if j_ho0 > 0 else 0.0,
             "worse_p": p_worse, "worse_channel": worse_where,
             "err_heldout_by_channel": err_ch, "err_channel_max": max(err_ch.values(), default=0.0),
             "err_heldout_by_drop": err_drop, "err_direct_by_drop": direct, "direct_share": share,
@@ -840,7 +882,8 @@ def run_sysid(paths, *, effect_modules=(), candidates=None, seed: int = 0, progr
                            "pooled_input_xcorr_after": pooled},
         "channel_scales": scales,
         "thresholds": {"err_min": ERR_MIN, "err_total_claim": ERR_TOTAL_CLAIM, "err_total_min": ERR_TOTAL_MIN,
-                       "f_p": F_P, "worse_p": WORSE_P, "acts": ACTS, "direct_share": DIRECT_SHARE,
+                       "f_p": F_P, "worse_p": WORSE_P, "gain_p": GAIN_P,
+                       "whitened_err_min": WHITENED_ERR_MIN, "acts": ACTS, "direct_share": DIRECT_SHARE,
                        "k_cd0_far": K_CD0_FAR, "max_effects": MAX_EFFECTS,
                        "xcorr_bands": XCORR_FACTOR, "peak_prominence": PEAK_PROMINENCE, "sparse_r2": SPARSE_R2},
     }, before=baseline, after=final, split=sp, wind=wind)

@@ -179,11 +179,13 @@ def markdown(rep: dict) -> str:
         lines.append("No significant structure remains in the residual (spectral peaks, command correlation, "
                      "sparse regression).")
     lines += ["", "## Attribution (first round, by held-out evidence)", "",
-              "| candidate | held-out ERR | best channel | its ERR | fit ERR |", "|---|---|---|---|---|"]
+              "| candidate | held-out ERR | best channel | its ERR | whitened gain p (channel) | fit ERR | claimable |",
+              "|---|---|---|---|---|---|---|"]
     for c in (rep["attribution"][0] if rep["attribution"] else []):
         ch = max(c["err_heldout_by_channel"], key=c["err_heldout_by_channel"].get)
-        lines.append(f"| {c['name']} | {c['err_heldout']:.3f} | {ch} | {c['err_channel_max']:.3f} | "
-                     f"{c['err_fit']:.3f} |")
+        gain = f"{c['gain_p']:.2g} ({c['gain_channel']})" if c.get("gain_channel") else "-"
+        lines.append(f"| {c['name']} | {c['err_heldout']:.3f} | {ch} | {c['err_channel_max']:.3f} | {gain} | "
+                     f"{c['err_fit']:.3f} | {'yes' if c.get('claimable') else 'no'} |")
     lines += ["", "## Loader notes", ""]
     for name, notes in rep["loader_notes"].items():
         lines += [f"- {name}: {n}" for n in notes] or [f"- {name}: none"]

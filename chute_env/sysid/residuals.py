@@ -58,6 +58,7 @@ SIGMA = {"x": 5.0, "y": 5.0, "z": 5.0, "vz": 0.3, "vz_hp": 0.1, "r": 0.01, "tilt
 WIND_NODE_M = 150.0
 WIND_PRIOR_MPS = 1.5
 TILT_WINDOW_S = 10.0
+WHITTLE_Q = 1.4  # the local spectrum's window: a factor in frequency either side
 
 
 def tilt_envelope(euler: np.ndarray) -> np.ndarray:
@@ -188,6 +189,42 @@ def mean_metrics(items: list[dict]) -> dict[str, float]:
 
 
 # -- tests of the residual ---------------------------------------------------------------------------------------
+def local_spectrum(p: np.ndarray, q: float = WHITTLE_Q) -> np.ndarray:
+    """The expected periodogram at each bin of ``p``: the median over the bins within a factor ``q`` in frequency
+    (bin k: [k / q, k q]), over ln 2 (the median of the exponential distribution of a periodogram ordinate), so a
+    line does not raise its own level. The window is constant-Q and shrinks to the bin itself near zero frequency,
+    so a steep (drifting) spectrum is not under-read there: a fixed window of +-2 bins took the altitude's random
+    walk for a significant gain in 5 % of simulated null pairs at p < 0.001 (docs/sysid.md, section 3)."""
+    k = np.arange(len(p))
+    lo = np.floor(k / q).astype(int)
+    hi = np.minimum(np.ceil(k * q).astype(int), len(p) - 1)
+    return np.array([np.median(p[a:b + 1]) for a, b in zip(lo, hi, strict=True)]) / math.log(2.0)
+
+
+def whittle_gain(r0: np.ndarray, r1: np.ndarray) -> tuple[float, float, float]:
+    """(gain, variance): how much more likely the residual ``r1`` (a candidate's) is than ``r0`` (the reference's)
+    under the Whittle (frequency-domain Gaussian) likelihood with the reference's :func:`local_spectrum` S,
+    sum_k (|R0_k|^2 - |R1_k|^2) / S_k over the Hann-tapered transforms' bins above zero frequency, and its variance
+    under the null that the candidate's change D = R0 - R1 explains nothing (R0 complex normal of variance S),
+    sum_k 2 |D_k|^2 / S_k; and the reference's own whitened power sum_k |R0_k|^2 / S_k (about the bin count).
+    The bins of a coloured residual are nearly independent where its samples are not, so a
+    narrow-band gain (a breathing line) counts in full and a gust drift's few low bins count as few. Over the span
+    both replays fly (samples missing in one are zero in both); zeros when under 16 samples."""
+    both = np.isfinite(r0) & np.isfinite(r1)
+    idx = np.flatnonzero(both)
+    if len(idx) < 16:
+        return 0.0, 0.0, 0.0
+    span = slice(idx[0], idx[-1] + 1)
+    a, b = (np.where(both[span], r[span], 0.0) for r in (r0, r1))
+    w = signal.windows.hann(len(a))
+    f0, f1 = np.fft.rfft(w * a)[1:], np.fft.rfft(w * b)[1:]
+    p0 = np.abs(f0) ** 2
+    s = local_spectrum(p0)
+    s = np.where(s > 0.0, s, np.inf)
+    return (float(np.sum((p0 - np.abs(f1) ** 2) / s)), float(np.sum(2.0 * np.abs(f0 - f1) ** 2 / s)),
+            float(np.sum(p0 / s)))
+
+
 def whiteness(e: np.ndarray, lags: int = 20) -> dict:
     """Ljung-Box test and the share of autocorrelations outside the +-1.96/sqrt(n) band (first ``lags``)."""
     e = e[np.isfinite(e)]
