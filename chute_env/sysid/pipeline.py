@@ -354,8 +354,9 @@ def gain_p(whittle: dict[str, list[float]]) -> tuple[float, str | None]:
     p-value of its Whittle gain over the gain's null deviation, read as a standard normal; (1.0, None) where no
     channel qualifies. The size floor is there because a fitted candidate's change is not independent of the
     residual it was fitted against: on development campaigns (seeds 8500-8502 at 0.3 of the MIL-spec level, 8600-8602
-    at 1.0) wrong candidates that met every other rule reached p < 1e-5 on 0.2-14 % of a channel's whitened power
-    (the yaw rate's, a position's), the breathing the fixed thresholds missed 26-43 %."""
+    at 1.0) wrong candidates reached p < 1e-30 on a few percent of a channel's whitened power, and those that met
+    every other rule p < 1e-5 on up to 14 % (a position channel's), while the breathing that the fixed thresholds
+    missed held 26-43 % (docs/sysid.md, section 4)."""
     best: tuple[float, str | None] = (1.0, None)
     for c, (gain, var, ref) in whittle.items():
         if gain > 0.0 and var > 0.0 and ref > 0.0 and gain / ref >= WHITENED_ERR_MIN:

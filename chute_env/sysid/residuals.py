@@ -194,7 +194,7 @@ def local_spectrum(p: np.ndarray, q: float = WHITTLE_Q) -> np.ndarray:
     (bin k: [k / q, k q]), over ln 2 (the median of the exponential distribution of a periodogram ordinate), so a
     line does not raise its own level. The window is constant-Q and shrinks to the bin itself near zero frequency,
     so a steep (drifting) spectrum is not under-read there: a fixed window of +-2 bins took the altitude's random
-    walk for a significant gain in 5 % of simulated null pairs at p < 0.001 (docs/sysid.md, section 3)."""
+    walk for a significant gain in 5 % of simulated null pairs at p < 0.001 (docs/sysid.md, section 4)."""
     k = np.arange(len(p))
     lo = np.floor(k / q).astype(int)
     hi = np.minimum(np.ceil(k * q).astype(int), len(p) - 1)
@@ -202,12 +202,12 @@ def local_spectrum(p: np.ndarray, q: float = WHITTLE_Q) -> np.ndarray:
 
 
 def whittle_gain(r0: np.ndarray, r1: np.ndarray) -> tuple[float, float, float]:
-    """(gain, variance): how much more likely the residual ``r1`` (a candidate's) is than ``r0`` (the reference's)
-    under the Whittle (frequency-domain Gaussian) likelihood with the reference's :func:`local_spectrum` S,
-    sum_k (|R0_k|^2 - |R1_k|^2) / S_k over the Hann-tapered transforms' bins above zero frequency, and its variance
-    under the null that the candidate's change D = R0 - R1 explains nothing (R0 complex normal of variance S),
-    sum_k 2 |D_k|^2 / S_k; and the reference's own whitened power sum_k |R0_k|^2 / S_k (about the bin count).
-    The bins of a coloured residual are nearly independent where its samples are not, so a
+    """(gain, variance, power): how much more likely the residual ``r1`` (a candidate's) is than ``r0`` (the
+    reference's) under the Whittle (frequency-domain Gaussian) likelihood with the reference's
+    :func:`local_spectrum` S, sum_k (|R0_k|^2 - |R1_k|^2) / S_k over the Hann-tapered transforms' bins above zero
+    frequency; its variance under the null that the candidate's change D = R0 - R1 explains nothing (R0 complex
+    normal of variance S), sum_k 2 |D_k|^2 / S_k; and the reference's own whitened power sum_k |R0_k|^2 / S_k (about
+    the bin count). The bins of a coloured residual are nearly independent where its samples are not, so a
     narrow-band gain (a breathing line) counts in full and a gust drift's few low bins count as few. Over the span
     both replays fly (samples missing in one are zero in both); zeros when under 16 samples."""
     both = np.isfinite(r0) & np.isfinite(r1)
