@@ -60,7 +60,8 @@ def test_the_tilt_channel_adds_the_floor_to_the_replay_in_quadrature(free_drops)
     finally:
         f.tilt_floor = None
     measured = tilt_envelope(f.euler)
-    np.testing.assert_allclose(floored, measured - np.hypot(measured - bare, g))
+    whole = slice(0, out.n_flying - 1)  # the touchdown sample is tapered by the share of its step flown
+    np.testing.assert_allclose(floored[whole], (measured - np.hypot(measured - bare, g))[whole])
     # The gustless replay of an uncontrolled drop falls short of the measured swing; with the floor, not so.
     assert np.nanmean(bare) > 2.0 * abs(np.nanmean(floored))
 

@@ -27,8 +27,9 @@ from chute_env.sysid.compatibility import (
 )
 from chute_env.sysid.flight import FlightDataError, load_flight
 from chute_env.sysid.pipeline import not_distinguished, run_sysid
-from chute_env.sysid.replay import AERO, replay
+from chute_env.sysid.replay import AERO, ReplayOutput, replay
 from chute_env.sysid.report import write_report
+from chute_env.sysid.residuals import channels, normalized_parts, wind_basis
 
 SCENARIO = load_scenario("sysid")
 
@@ -169,6 +170,41 @@ def test_replay_of_a_clean_drop_reproduces_it(tmp_path):
     assert np.sqrt(np.mean((o.pos_u[:n] - f.pos_u[:n]) ** 2)) < 3.0
     assert np.degrees(np.sqrt(np.mean((o.euler[:n, 2] - f.euler[:n, 2]) ** 2))) < 1.0
     assert np.sqrt(np.mean((o.lbar[:n] - f.lbar[:n]) ** 2)) < 0.02
+
+
+def test_the_residuals_are_continuous_where_the_replay_lands(one_drop):
+    """At a k_CD0 that moves the replay's touchdown across a grid time (bisected to 5e-8), the normalized residuals
+    either side agree within 1e-3 and the cost within the slope of its smooth part: no sample appears or vanishes
+    (with the contact state frozen and the later samples dropped, the touchdown sample's rate, tilt and riser
+    residuals appeared whole there, a jump of 3.3 in one residual and 20 in the cost)."""
+    f = load_flight(one_drop)
+    basis = wind_basis(f)
+
+    def at(ks):
+        outs = replay([f], [(0, ((AERO, AERO.values({"k_cd0": k})),)) for k in ks])
+        return outs, [np.concatenate(normalized_parts(channels(f, o, basis))) for o in outs]
+
+    lo, hi = 0.9, 0.95  # below the truth (1.2): the replay descends faster and lands before the drop did
+    for _ in range(4):
+        ks = np.linspace(lo, hi, 33)
+        n = [o.n_flying for o in at(ks)[0]]
+        j = next(i for i in range(32) if n[i] != n[i + 1])
+        lo, hi = ks[j], ks[j + 1]
+    outs, (v0, v1) = at([lo, hi])
+    assert outs[1].n_flying == outs[0].n_flying + 1 < len(f.t) and math.isfinite(outs[0].t_touchdown_s)
+    assert np.abs(v1 - v0).max() < 1e-3
+    assert abs(v1 @ v1 - v0 @ v0) < 1.0
+
+
+def test_a_replay_that_lands_early_is_carried_on_at_its_touchdown_velocity():
+    pos = np.array([[0.0, 0.0, 10.0], [1.0, 0.0, 5.0], [2.0, 0.0, 0.5], [2.0, 0.0, 0.5]])
+    vel = np.array([[2.0, 0.0, -10.0]] * 4)
+    z = np.zeros((4, 3))
+    out = ReplayOutput(pos, vel, z, z, np.zeros((4, 4)), n_flying=3, t_touchdown_s=0.95)
+    carried = out.position_carried_on(np.array([0.0, 0.5, 1.0, 1.5]))
+    np.testing.assert_allclose(carried[:2], pos[:2])
+    np.testing.assert_allclose(carried[2:], [[2.1, 0.0, 0.0], [3.1, 0.0, -5.0]], atol=1e-12)
+    assert ReplayOutput(pos, vel, z, z, np.zeros((4, 4)), n_flying=4).position_carried_on(np.arange(4.0)) is pos
 
 
 @pytest.mark.parametrize("offset", [0.12, -0.4, 0.0])
@@ -766,7 +802,7 @@ def test_a_drag_factor_far_from_the_declared_one_is_reported_as_remaining():
 
 
 def test_held_out_costs_are_compared_on_the_reference_samples():
-    """A replay that flies longer (its velocity and riser channels live to a later touchdown) sums more samples:
+    """A replay that flies longer (its rate and riser channels live to a later touchdown) sums more samples:
     at the same mean square it is no worse, and the veto must not see a rise; a larger mean square still is one."""
     from chute_env.sysid.pipeline import on_reference_samples, worse_p
 

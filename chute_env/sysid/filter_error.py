@@ -274,8 +274,10 @@ def translational_errors(flight: Flight, out: ReplayOutput) -> dict[str, np.ndar
     kinematics (the IMU's attitude and rates for the fixes, the replay's own for the replay); ``_dw``, what the
     replay's velocity would gain at the measured altitude and heading (removed in :func:`axis_errors`, lagged by
     the response time); ``_live`` (the replay still flying), and where the gusts' scales are taken, ``_h_agl``
-    and ``_speed``. Positions stay after the replay lands, as in the output-error channels: landing early is an
-    error the cost must see."""
+    and ``_speed``. Positions stay after the replay lands (landing early is an error the cost must see); the
+    likelihood's :func:`horizon` ends before the replay lands almost always, so its jump at the touchdown, which
+    the output-error channels avoid by carrying the replay on (:func:`~chute_env.sysid.residuals.channels`), is
+    out of the cost."""
     n = len(flight.t)
     live = np.arange(n) < out.n_flying
     pos_fix, vel_fix = flight.gps_fixes_on_grid()

@@ -50,6 +50,20 @@ class ReplayOutput:
     lbar: np.ndarray
     n_flying: int  # grid samples up to and including the replay's touchdown
     valid: bool = True
+    t_touchdown_s: float = math.inf  # the replay's ground contact (interpolated in the step, flight clock); inf: none
+
+    def position_carried_on(self, t: np.ndarray) -> np.ndarray:
+        """``pos_u`` on the grid times ``t`` with the replay carried on past its touchdown at its touchdown velocity
+        (the state after contact is frozen at the contact). Compared with a drop that is still descending, a
+        replay that lands early then pays for it as one that lands late does, and each sample's residual is a
+        continuous function of the parameters: a frozen touchdown point makes the sample at which the replay lands
+        jump from one grid step to the next as a parameter moves the contact across a grid time."""
+        if not math.isfinite(self.t_touchdown_s):
+            return self.pos_u
+        k0 = self.n_flying - 1
+        out = self.pos_u.copy()
+        out[k0:] = self.pos_u[k0] + self.vel_u[k0] * (np.asarray(t)[k0:len(out)] - self.t_touchdown_s)[:, None]
+        return out
 
 
 def initial_setup(flight: Flight, effects) -> DropSetup:
@@ -106,6 +120,7 @@ def replay(flights: list[Flight], jobs: list[tuple[int, tuple]]) -> list[ReplayO
         eul = quat_to_euler(state.q_nb)
         eul[:, 2] = np.unwrap(eul[:, 2])
         eul[:, 2] += 2 * math.pi * round((flights[i].euler[0, 2] - eul[0, 2]) / (2 * math.pi))
+        landed = valid[j] and sim.status[j] == dyn.LANDED and n_flying[j] <= m  # contact on this flight's grid
         out.append(ReplayOutput(pos, vel, eul, state.omega_b.copy(), l_hist[:m, j].copy(),
-                                min(m, int(n_flying[j])), bool(valid[j])))
+                                min(m, int(n_flying[j])), bool(valid[j]), float(sim.t[j]) if landed else math.inf))
     return out

@@ -94,24 +94,35 @@ def wind_correction(a: np.ndarray, e_h: np.ndarray) -> np.ndarray:
 
 
 def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, np.ndarray]:
-    """Raw residual channels (measured - model) on the grid; NaN where a channel has no data or the replay has
-    landed (positions stay: a replay that lands early keeps its touchdown point)."""
+    """Raw residual channels (measured - model) on the grid; NaN where a channel has no data. Each sample's
+    residual is a continuous function of the parameters, so that the cost is too (and its finite-difference
+    Jacobian finite): a sample that appears or vanishes as a parameter moves the replay's touchdown across a grid
+    time would make the cost jump, and a least-squares search stop in the jag (k_CD0's interval then 0.1 % wide).
+    A replay that lands before the drop did is carried on at its touchdown velocity in the translational channels
+    (:meth:`~chute_env.sysid.replay.ReplayOutput.position_carried_on`): landing early pays in altitude as landing
+    late does. The attitude, rate and riser channels end at the touchdown (their held values would be compared
+    with a drop still turning), the touchdown sample's residual tapered by the share of its grid step the
+    replay flew (linearly: the residual, not only its square, stays Lipschitz in the parameters)."""
     n = len(flight.t)
-    e_h = flight.pos_u[:, :2] - out.pos_u[:, :2]
+    pos = out.position_carried_on(flight.t)
+    e_h = flight.pos_u[:, :2] - pos[:, :2]
     c = wind_correction(basis, e_h)
     e_h = e_h - basis @ c
-    live = np.arange(n) < out.n_flying
-    res = {"x": e_h[:, 0], "y": e_h[:, 1], "z": flight.pos_u[:, 2] - out.pos_u[:, 2]}
-    res["vz"] = np.where(live, flight.vel_u[:, 2] - out.vel_u[:, 2], np.nan)
-    res["vz_hp"] = np.where(live, highpass(res["vz"]), np.nan)
-    res["_yaw"] = np.where(live, np.angle(np.exp(1j * (flight.euler[:, 2] - out.euler[:, 2]))), np.nan)
+    res = {"x": e_h[:, 0], "y": e_h[:, 1], "z": flight.pos_u[:, 2] - pos[:, 2]}
+    res["vz"] = flight.vel_u[:, 2] - out.vel_u[:, 2]
+    res["vz_hp"] = highpass(res["vz"])
+    w = np.where(np.arange(n) < out.n_flying, 1.0, np.nan)
+    if math.isfinite(out.t_touchdown_s) and out.n_flying >= 2:
+        k0 = out.n_flying - 1
+        flown = (out.t_touchdown_s - flight.t[k0 - 1]) / (flight.t[k0] - flight.t[k0 - 1])
+        w[k0] = min(1.0, max(0.0, flown))
+    res["_yaw"] = w * np.angle(np.exp(1j * (flight.euler[:, 2] - out.euler[:, 2])))
     if np.isfinite(flight.rates_b[:, 2]).all():
-        res["r"] = np.where(live, flight.rates_b[:, 2] - out.rates_b[:, 2], np.nan)
-    res["tilt"] = np.where(live, tilt_envelope(flight.euler) - np.hypot(tilt_envelope(out.euler), tilt_floor(flight)),
-                           np.nan)
+        res["r"] = w * (flight.rates_b[:, 2] - out.rates_b[:, 2])
+    res["tilt"] = w * (tilt_envelope(flight.euler) - np.hypot(tilt_envelope(out.euler), tilt_floor(flight)))
     if flight.lbar is not None:
         for k in range(4):
-            res[f"l{k + 1}"] = np.where(live, flight.lbar[:, k] - out.lbar[:, k], np.nan)
+            res[f"l{k + 1}"] = w * (flight.lbar[:, k] - out.lbar[:, k])
     if not out.valid:
         res = {k: np.full(n, 1e3 * scale_of(k)) for k in res}
     res["_wind_correction"] = c
