@@ -197,6 +197,8 @@ def test_the_residuals_are_continuous_where_the_replay_lands(one_drop):
 
 
 def test_a_replay_that_lands_early_is_carried_on_at_its_touchdown_velocity():
+    """From the touchdown sample on (contact at 0.95 s, frozen there), the position moves on at the touchdown velocity;
+    a replay that never landed on the grid keeps its positions."""
     pos = np.array([[0.0, 0.0, 10.0], [1.0, 0.0, 5.0], [2.0, 0.0, 0.5], [2.0, 0.0, 0.5]])
     vel = np.array([[2.0, 0.0, -10.0]] * 4)
     z = np.zeros((4, 3))
