@@ -65,6 +65,16 @@ class ReplayOutput:
         out[k0:] = self.pos_u[k0] + self.vel_u[k0] * (np.asarray(t)[k0:len(out)] - self.t_touchdown_s)[:, None]
         return out
 
+    def flying_weights(self, t: np.ndarray) -> np.ndarray:
+        """Per grid time ``t``: 1 while the replay flies, NaN after its touchdown, and at the touchdown sample the
+        share of its step flown before the contact (so a sample enters or leaves the channels that end at the
+        touchdown with weight 0, not whole)."""
+        w = np.where(np.arange(len(t)) < self.n_flying, 1.0, np.nan)
+        if math.isfinite(self.t_touchdown_s) and self.n_flying >= 2:
+            k0 = self.n_flying - 1
+            w[k0] = min(1.0, max(0.0, (self.t_touchdown_s - t[k0 - 1]) / (t[k0] - t[k0 - 1])))
+        return w
+
 
 def initial_setup(flight: Flight, effects) -> DropSetup:
     """The replay's DropSetup: smoothed measured state at the flight's first grid time, sonde wind, no gusts."""

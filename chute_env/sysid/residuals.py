@@ -102,7 +102,8 @@ def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, 
     (:meth:`~chute_env.sysid.replay.ReplayOutput.position_carried_on`): landing early pays in altitude as landing
     late does. The attitude, rate and riser channels end at the touchdown (their held values would be compared
     with a drop still turning), the touchdown sample's residual tapered by the share of its grid step the
-    replay flew (linearly: the residual, not only its square, stays Lipschitz in the parameters)."""
+    replay flew (:meth:`~chute_env.sysid.replay.ReplayOutput.flying_weights`; linearly: the residual, not only its
+    square, stays Lipschitz in the parameters)."""
     n = len(flight.t)
     pos = out.position_carried_on(flight.t)
     e_h = flight.pos_u[:, :2] - pos[:, :2]
@@ -111,11 +112,7 @@ def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, 
     res = {"x": e_h[:, 0], "y": e_h[:, 1], "z": flight.pos_u[:, 2] - pos[:, 2]}
     res["vz"] = flight.vel_u[:, 2] - out.vel_u[:, 2]
     res["vz_hp"] = highpass(res["vz"])
-    w = np.where(np.arange(n) < out.n_flying, 1.0, np.nan)
-    if math.isfinite(out.t_touchdown_s) and out.n_flying >= 2:
-        k0 = out.n_flying - 1
-        flown = (out.t_touchdown_s - flight.t[k0 - 1]) / (flight.t[k0] - flight.t[k0 - 1])
-        w[k0] = min(1.0, max(0.0, flown))
+    w = out.flying_weights(flight.t)
     res["_yaw"] = w * np.angle(np.exp(1j * (flight.euler[:, 2] - out.euler[:, 2])))
     if np.isfinite(flight.rates_b[:, 2]).all():
         res["r"] = w * (flight.rates_b[:, 2] - out.rates_b[:, 2])
