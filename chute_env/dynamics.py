@@ -568,7 +568,7 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h
     x_prev = np.empty(NX)
     gust = np.zeros(3)
     v_rel = np.empty(3)
-    l0, l1, l2 = np.empty(4), np.empty(4), np.empty(4)
+    l0, l1, l2, p0 = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
     severity = int(env[E_SEVERITY])
     tau = sp[P_TAUPMA]
     nrec[i] = 0
@@ -594,6 +594,7 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h
                 gust[j] *= env[E_TSCALE]
         for kk in range(4):
             pk, tau_k = P[i, kk], tau * sp[P_TAUK + kk]
+            p0[kk] = pk
             l0[kk] = relative_length(pk)
             l1[kk] = relative_length(pressure_after(pk, target[i, kk], 0.5 * h, tau_k))
             P[i, kk] = pressure_after(pk, target[i, kk], h, tau_k)
@@ -620,8 +621,12 @@ def advance_one(i, X, P, target, status, t, SP, ENV, WTAB, TURB, THERM, noise, h
             frac = min(1.0, max(0.0, frac))
             for j in range(NX):
                 x[j] = x_prev[j] + frac * (x[j] - x_prev[j])
+            # The pressures too stop at the contact, not at the step's end: the riser lengths a drop ends on
+            # would otherwise disagree with its recorded contact row, and a replay's move in steps of h as a
+            # parameter moves the contact within a step (docs/sysid.md, section 2).
             for kk in range(4):
-                l2[kk] = l0[kk] + frac * (l2[kk] - l0[kk])
+                P[i, kk] = pressure_after(p0[kk], target[i, kk], frac * h, tau * sp[P_TAUK + kk])
+                l2[kk] = relative_length(P[i, kk])
             dt_step = frac * h
         t[i] += dt_step
         if rec.shape[1] > 0:

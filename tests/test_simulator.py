@@ -46,6 +46,20 @@ def test_touchdown_is_interpolated_to_the_ground(system):
     assert s["touchdown_velocity_mps"][2] < -8.0
 
 
+def test_the_risers_stop_at_the_contact(system):
+    """A riser still venting when the container touches down: its pressure stops at the contact, interpolated in the
+    step as the state is, so the riser lengths the simulator ends on are the recorded contact row's, not the full
+    step's (a replay's touchdown riser then moved in steps of the physics step as a parameter moved the contact
+    within it: a jag in the identification cost, docs/sysid.md section 2)."""
+    t_land = fly([calm_setup(system)], record=False).t[0]
+    sim = fly([calm_setup(system)], actions=lambda t: 1 if t >= t_land - 1.5 else 0)
+    tr = sim.trajectory(0)
+    last = np.array([tr[f"l{k + 1}"][-1] for k in range(4)])
+    before = np.array([tr[f"l{k + 1}"][-2] for k in range(4)])
+    assert sim.status[0] == LANDED and np.abs(last - before).max() > 1e-3  # still moving at the contact
+    np.testing.assert_allclose(sim.lbar[0], last, rtol=0, atol=1e-12)
+
+
 def test_landed_drops_stay_put(system):
     sim = Simulator(record=False)
     sim.reset([calm_setup(system, release_u=np.array([0.0, 0.0, 400.0])), calm_setup(system)])
