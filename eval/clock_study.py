@@ -12,7 +12,6 @@ how many truths lie inside their 95 % intervals.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import tempfile
@@ -20,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from chute_env.cli_options import Parser
 from chute_env.scenario import load_scenario
 from chute_env.synth import SensorConfig, write_campaign
 from chute_env.sysid.flight import load_flight
@@ -76,7 +76,7 @@ def summarize(rows: list[dict], truth: dict[str, float]) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = Parser(description=__doc__.splitlines()[0])
     ap.add_argument("--imu-offset", type=float, default=0.12, help="IMU clock ahead of GPS time (s), -2..2")
     ap.add_argument("--gps-latency", type=float, default=0.0, help="GPS fixes stamped this late (s), 0..2")
     ap.add_argument("--turbulence", type=float, default=0.3, help="fraction of the MIL-spec light level, 0..5")

@@ -8,13 +8,13 @@ gives drops per second. The kernels are compiled and warmed first. Run it on an 
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 
 import numpy as np
 
 from chute_env.agents.mpc import MPCControl
+from chute_env.cli_options import Parser
 from chute_env.eval.benchmark import fly_test_set
 
 
@@ -45,7 +45,7 @@ def time_mpc(samples: int, seeds: list[int]) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = Parser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", default="0,1,4,8", help="comma-separated wind_samples values (0-64)")
     ap.add_argument("--drops", type=int, default=20)
     ap.add_argument("--first-seed", type=int, default=50000)

@@ -13,7 +13,6 @@ one-thread workers can beat it on this machine.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import tempfile
@@ -22,12 +21,13 @@ from pathlib import Path
 
 import numba
 
+from chute_env.cli_options import Parser
 from chute_env.eval.benchmark import Suite, run_suite
 from chute_env.executor import make_executor
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = Parser(description=__doc__.splitlines()[0])
     ap.add_argument("--drops", type=int, default=200)
     ap.add_argument("--chunk", type=int, default=25)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)

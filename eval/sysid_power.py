@@ -19,7 +19,6 @@ scenario with the same fields.
 
 from __future__ import annotations
 
-import argparse
 import json
 import tempfile
 from pathlib import Path
@@ -68,16 +67,22 @@ def _detectable(name: str, rows: list[dict], rate: float) -> dict:
     per = []
     for s in sizes:
         rs = [r for r in rows if r["size"] == s]
+        fitted = [p for r in rs for p in r.get("params", [])]
         per.append({"size": s, "params": sized_values(name, s), "campaigns": len(rs),
-                    "named": sum(r["named"] for r in rs), "claimed": [r["claimed"] for r in rs]})
+                    "named": sum(r["named"] for r in rs), "claimed": [r["claimed"] for r in rs],
+                    # a claim of another effect, or of this one where none was injected (size 0)
+                    "other_claims": sum(any(c != name or s == 0 for c in r["claimed"]) for r in rs),
+                    "params_inside": [sum(p["inside"] for p in fitted), len(fitted)]})
     ok = [p["named"] >= rate * p["campaigns"] for p in per]
     first = next((k for k in range(len(per)) if all(ok[k:])), None)
     return {"sizes": per, "detectable_size": None if first is None else per[first]["size"]}
 
 
 def summarize(rows: list[dict], rate: float, detect: float | None = None) -> dict:
-    """Per effect: per size the campaigns, how many named it, what was claimed, and the detectable size (None if
-    no size tried reaches ``rate``), of the first drop count tried; ``designs``: the same per drop count tried
+    """Per effect: per size the campaigns, how many named it, what was claimed, how many claimed another effect
+    (or this one at size 0, where none was injected: ``other_claims``), the fitted true parameters inside their 95 %
+    intervals (``params_inside``: [inside, fitted]), and the detectable size (None if no size tried reaches
+    ``rate``), of the first drop count tried; ``designs``: the same per drop count tried
     (rows without ``drops`` are the six-drop design); with ``detect``, ``recommended_drops``: the fewest drops
     whose detectable size is at most ``detect`` (None if no design tried detects it)."""
     out = {}
@@ -96,14 +101,17 @@ def summarize(rows: list[dict], rate: float, detect: float | None = None) -> dic
 
 def markdown(summary: dict, rate: float, detect: float | None = None) -> str:
     lines = [f"Detectable: named in at least {rate:.0%} of the campaigns at that size and every larger one tried.", "",
-             "| effect | drops | size | parameters | named | detectable size |", "|---|---|---|---|---|---|"]
+             "| effect | drops | size | parameters | named | campaigns claiming another | truth in ci95 | "
+             "detectable size |",
+             "|---|---|---|---|---|---|---|---|"]
     for name, s in summary.items():
         for d in s["designs"]:
             found = d["detectable_size"] if d["detectable_size"] is not None else "above the sizes tried"
             for p in d["sizes"]:
                 params = ", ".join(f"{k}={v:.3g}" for k, v in p["params"].items())
+                inside, fitted = p["params_inside"]
                 lines.append(f"| {name} | {d['drops']} | {p['size']:g} | {params} | {p['named']}/{p['campaigns']} | "
-                             f"{found} |")
+                             f"{p['other_claims']} | {inside}/{fitted} | {found} |")
     if detect is not None:
         lines.append("")
         for name, s in summary.items():
@@ -114,10 +122,10 @@ def markdown(summary: dict, rate: float, detect: float | None = None) -> str:
 
 
 def main(argv=None) -> int:
-    from chute_env.cli_options import executor_options, float_in, int_at_least, make_cli_executor
+    from chute_env.cli_options import Parser, executor_options, float_in, int_at_least, make_cli_executor
     from chute_env.executor import progress_printer
 
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = Parser(description=__doc__.splitlines()[0])
     ap.add_argument("--effects", default=",".join(FULL), help=f"comma-separated, of {', '.join(FULL)}")
     ap.add_argument("--sizes", default="0.25,0.5,1", help="comma-separated sizes (1: the full size)")
     ap.add_argument("--seeds", type=int_at_least(1), default=3, help="campaigns per effect and size")

@@ -8,12 +8,13 @@ drawn at random from the ranges below; the pipeline is not told the effect. Reco
 among them, each injected parameter against its reported 95 % interval, the held-out
 metrics before and after, and whether a residual was reported unexplained.
 
-Run: ``python -m chute_env.eval.sysid_study --seeds 4 --out sysid-study`` (about 40 s per campaign here).
+Run: ``python -m chute_env.eval.sysid_study --seeds 4 --out sysid-study`` (about 40 s per campaign here);
+``--drops N --uncontrolled K`` flies another design (N drops, the first K uncontrolled; their seeds seed * 10 + k, so
+a larger campaign holds the smaller one's first drops).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import tempfile
@@ -197,43 +198,72 @@ def summarize(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def check_case(case: str) -> None:
+    """A ValueError naming ``case`` and what is allowed unless it is 'none', a library effect, 'A+B' of library
+    effects or 'user:NAME' of an effect that :data:`USER_MODULE` registers (loaded here when asked for)."""
+    if case == "none":
+        return
+    if case.startswith("user:"):
+        if USER_MODULE.is_file():
+            load_effect_module(str(USER_MODULE))
+        name = case.removeprefix("user:")
+        if name in EFFECTS and name not in LIBRARY:
+            return
+        raise ValueError(f"--cases: {case!r}: no user effect {name!r}; allowed user: and an effect that "
+                         f"{USER_MODULE.name} registers (it ships with a source checkout only)")
+    unknown = [n for n in case.split("+") if n not in LIBRARY]
+    if unknown:
+        raise ValueError(f"--cases: {case!r}: unknown effect {unknown[0]!r}; allowed none, user:NAME, or library "
+                         f"effects joined by '+': {', '.join(LIBRARY)}")
+
+
 def study_task(job: tuple) -> dict:
     """One campaign as a task for any executor (chute_env.executor): its own work folder, the user effect module
     loaded in the worker that runs it."""
-    case, seed, method, turbulence = job
+    case, seed, method, turbulence, drops, uncontrolled = job
     if case.startswith("user:") and USER_MODULE.is_file():
         load_effect_module(str(USER_MODULE))
     with tempfile.TemporaryDirectory() as tmp:
         scenario = load_scenario("sysid", {"turbulence": {"intensity_scale": turbulence}})
-        return run_case(case, seed, Path(tmp), scenario, method)
+        return run_case(case, seed, Path(tmp), scenario, method, drops=drops, uncontrolled=uncontrolled)
 
 
 def main(argv=None) -> int:
-    from chute_env.cli_options import executor_options, make_cli_executor
+    from chute_env.cli_options import SEED, Parser, executor_options, float_in, int_at_least, make_cli_executor
     from chute_env.executor import progress_printer
 
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=4)
-    ap.add_argument("--first-seed", type=int, default=1000)
+    ap = Parser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int_at_least(1), default=4, help="campaigns per case")
+    ap.add_argument("--first-seed", type=SEED, default=1000)
     ap.add_argument("--cases", default=",".join(["none", *DRAWS, "rigging_yaw_bias+breathing",
                                                  "user:sluggish_yaw"]))
     ap.add_argument("--method", choices=("output-error", "filter-error"), default="output-error")
-    ap.add_argument("--turbulence", type=float, default=0.3,
+    ap.add_argument("--turbulence", type=float_in(0.0, 5.0), default=0.3,
                     help="turbulence intensity as a fraction of the MIL-spec light level (the sysid scenario: 0.3)")
+    ap.add_argument("--drops", type=int_at_least(2), default=6, help="drops per campaign (2-10)")
+    ap.add_argument("--uncontrolled", type=int_at_least(0), default=2,
+                    help="drops of each campaign flown with neutral risers (the others excited)")
     ap.add_argument("--out", required=True)
     executor_options(ap)
     args = ap.parse_args(argv)
-    if not 0.0 <= args.turbulence <= 5.0:
-        ap.error(f"--turbulence {args.turbulence}: allowed 0-5 (the scenario's intensity_scale)")
-    jobs = [(case, args.first_seed + k, args.method, args.turbulence) for case in args.cases.split(",")
-            for k in range(args.seeds)]
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    if not args.uncontrolled < args.drops <= 10:
+        ap.error(f"--drops {args.drops} with --uncontrolled {args.uncontrolled}: allowed 2-10 drops, more than "
+                 f"--uncontrolled")
+    cases = args.cases.split(",")
+    try:
+        for case in cases:
+            check_case(case)
+    except ValueError as exc:
+        ap.error(str(exc))
+    jobs = [(case, args.first_seed + k, args.method, args.turbulence, args.drops, args.uncontrolled)
+            for case in cases for k in range(args.seeds)]
 
     with make_cli_executor(args) as executor:
         rows = executor.map(study_task, jobs, progress_printer("sysid study (campaigns)"))
     for row in rows:
         print(json.dumps({k: row[k] for k in ("case", "seed", "claimed", "named", "unexplained")}))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     atomic_write(out / "study.json", json.dumps(rows, indent=2) + "\n")
     atomic_write(out / "study.md", summarize(rows))
     print(summarize(rows))

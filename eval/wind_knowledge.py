@@ -19,7 +19,6 @@ seeds; the drops' other draws may differ once a part that consumes random number
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from pathlib import Path
@@ -28,7 +27,7 @@ import numpy as np
 from gymnasium.utils import seeding
 
 from chute_env.agents import make_controller
-from chute_env.cli_options import seed_range
+from chute_env.cli_options import Parser, seed_range
 from chute_env.envs.core import LandingCore
 from chute_env.eval.statistics import cep_interval, sign_test
 from chute_env.scenario import load_scenario
@@ -93,7 +92,7 @@ def run(level: str = "landing", seeds=range(10000, 10200), without=()) -> dict:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = Parser(description=__doc__.splitlines()[0])
     ap.add_argument("--level", default="landing")
     ap.add_argument("--seeds", type=seed_range, default="10000:10200", help="FIRST:END (end excluded)")
     ap.add_argument("--out", type=Path, help="also write the JSON here")

@@ -15,14 +15,13 @@ lags say which part persists long enough to plan with. Whatever a filter does, i
 
 from __future__ import annotations
 
-import argparse
 import json
 
 import numpy as np
 from gymnasium.utils import seeding
 
 from chute_env.agents import make_controller
-from chute_env.cli_options import seed_range
+from chute_env.cli_options import Parser, seed_range
 from chute_env.envs.core import LandingCore
 from chute_env.observation import OBS_INDEX
 from chute_env.scenario import load_scenario
@@ -85,7 +84,7 @@ def run(level: str = "landing", seeds=range(50000, 50020), controller: str = "he
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = Parser(description=__doc__.splitlines()[0])
     ap.add_argument("--level", default="landing")
     ap.add_argument("--seeds", type=seed_range, default="50000:50020", help="FIRST:END (end excluded)")
     ap.add_argument("--controller", default="heuristic")

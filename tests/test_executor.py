@@ -112,7 +112,7 @@ def test_sysid_study_campaigns_are_the_same_in_worker_processes():
     process."""
     from chute_env.eval.sysid_study import study_task
 
-    jobs = [("breathing", 1000, "filter-error", 0.3)]
+    jobs = [("breathing", 1000, "filter-error", 0.3, 6, 2)]
     with make_executor("processes", workers=1) as ex:
         par = ex.map(study_task, jobs)
     ser = [study_task(j) for j in jobs]

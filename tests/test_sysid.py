@@ -723,6 +723,37 @@ def test_power_sizes_scale_from_no_effect_to_full_and_the_detectable_size_is_the
     assert summarize(rows, 0.8, detect=1.0)["breathing"]["recommended_drops"] == 3
     assert summarize(rows, 0.8, detect=0.25)["breathing"]["recommended_drops"] is None
     assert "breathing at size 0.5: fly 6 drops" in markdown(summarize(rows, 0.8, detect=0.5), 0.8, 0.5)
+    # what else was claimed, and how often the truth fell inside the intervals
+    rows = [{"case": "breathing", "size": 0.0, "named": True, "claimed": ["breathing"]},
+            {"case": "breathing", "size": 1.0, "named": True, "claimed": ["breathing", "vertical_air"],
+             "params": [{"inside": True}, {"inside": False}]},
+            {"case": "breathing", "size": 1.0, "named": True, "claimed": ["breathing"], "params": [{"inside": True}]}]
+    sizes = summarize(rows, 0.8)["breathing"]["sizes"]
+    assert [(p["other_claims"], p["params_inside"]) for p in sizes] == [(1, [0, 0]), (1, [2, 3])]
+    assert "| breathing | 6 | 1 | amplitude=0.1, frequency_hz=0.19, phase_rad=0 | 2/2 | 1 | 2/3 |" in markdown(
+        summarize(rows, 0.8), 0.8)
+
+
+def test_the_study_refuses_an_unknown_case_or_design_in_one_line_and_writes_nothing(tmp_path, capsys):
+    """eval.sysid_study: a case it cannot fly, or a campaign design outside 2-10 drops, is a usage error naming the
+    value and what is allowed, before any campaign runs or any folder is made."""
+    from chute_env.eval.sysid_study import check_case, main
+
+    for case in ("none", "rigging_yaw_bias+breathing", "user:sluggish_yaw"):  # the study's own cases pass
+        check_case(case)
+    out = tmp_path / "study"
+    for argv, said in ((["--cases", "none,wobble"], "unknown effect 'wobble'; allowed none, user:NAME"),
+                       (["--cases", "breathing+wobble"], "'breathing+wobble': unknown effect 'wobble'"),
+                       (["--cases", "user:breathing"], "no user effect 'breathing'"),
+                       (["--drops", "11"], "--drops 11 with --uncontrolled 2: allowed 2-10 drops"),
+                       (["--drops", "4", "--uncontrolled", "4"], "--drops 4 with --uncontrolled 4"),
+                       (["--seeds", "0"], "argument --seeds: 0: must be >= 1"),
+                       (["--turbulence", "nan"], "argument --turbulence: nan: must be in [0.0, 5.0]")):
+        with pytest.raises(SystemExit) as exc:
+            main([*argv, "--out", str(out)])
+        err = capsys.readouterr().err
+        assert exc.value.code == 2 and said in err and err.count("\n") == 1, err
+        assert not out.exists()
 
 
 def test_the_split_holds_out_drops_of_each_input_kind(monkeypatch):
