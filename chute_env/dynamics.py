@@ -313,6 +313,10 @@ def state_derivative(x, lbar, gust_u, sp, env, wtab, therm, t, r, out) -> None:
                 if lat > 1e-9:
                     a0 = sp[P_TRIM]
                     cn = sp[P_CNA] / (2.0 * a0 * a0) * (alpha_sp**3 - a0 * a0 * alpha_sp)
+                    # Eq. 6 is a fit about the trim: its a^3 reaches C_N 62 at 90 deg (C_Na 2.25/rad, a0 15 deg), a
+                    # lateral force stiffer than the RK4 step at a gusty release. Held at the canopy's drag
+                    # (a documented choice, docs/model.md, effect knobs), it does not bind near the trim.
+                    cn = min(max(cn, -abs(cd)), abs(cd))
                     fa0 += -cn * qs * ur / lat
                     fa1 += -cn * qs * vr / lat
             zcp = sp[P_ZCP]

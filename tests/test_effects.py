@@ -95,6 +95,22 @@ def test_pendulum_instability_sustains_a_tilt(system):
     assert np.degrees(np.hypot(stable["roll"], stable["pitch"])[-400:].max()) < 0.1
 
 
+def test_an_unstable_canopy_released_across_the_air_flies_as_with_a_tenth_of_the_step(system):
+    """Orion Eq. 6's cubic is a fit about the trim: far from it the normal force is held at the canopy's drag (the
+    cubic gives C_N 12 at the 53 deg of this release, and the 0.05 s step diverged). Released with 8 m/s across
+    the air and 6 m/s down, the drop settles as it does with a 0.005 s step, and still swings to a tilt."""
+    setup = _with(system, "pendulum_instability:cn_alpha_per_rad=2.25,trim_deg=15",
+                  velocity_u=np.array([8.0, 0.0, -6.0]))
+    coarse = fly([setup], until=30.0).trajectory(0)
+    fine = fly([setup], until=30.0, physics_dt=0.005).trajectory(0)
+    t = coarse["t"]
+    for k in ("x", "y", "z", "vx", "vz", "roll", "pitch"):
+        ref = np.interp(t, fine["t"], fine[k])
+        scale = max(np.abs(ref).max() - np.abs(ref).min(), 1.0) if k in "xyz" else max(np.abs(ref).max(), 1e-2)
+        assert np.abs(coarse[k] - ref).max() < 0.02 * scale, k
+    assert np.degrees(np.hypot(coarse["roll"], coarse["pitch"])).max() > 5.0
+
+
 def test_user_effect_from_an_import_path(tmp_path, monkeypatch, system):
     (tmp_path / "my_effects.py").write_text(
         "from chute_env import dynamics as dyn\n"
