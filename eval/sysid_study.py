@@ -209,8 +209,8 @@ def check_case(case: str) -> None:
         name = case.removeprefix("user:")
         if name in EFFECTS and name not in LIBRARY:
             return
-        raise ValueError(f"--cases: {case!r}: no user effect {name!r}; allowed user: and an effect that "
-                         f"{USER_MODULE.name} registers (it ships with a source checkout only)")
+        raise ValueError(f"--cases: {case!r}: no user effect {name!r}; allowed user:NAME for an effect that "
+                         f"examples/{USER_MODULE.name} registers (it ships with a source checkout only)")
     unknown = [n for n in case.split("+") if n not in LIBRARY]
     if unknown:
         raise ValueError(f"--cases: {case!r}: unknown effect {unknown[0]!r}; allowed none, user:NAME, or library "

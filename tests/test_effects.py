@@ -106,7 +106,8 @@ def test_an_unstable_canopy_released_across_the_air_flies_as_with_a_tenth_of_the
     t = coarse["t"]
     for k in ("x", "y", "z", "vx", "vz", "roll", "pitch"):
         ref = np.interp(t, fine["t"], fine[k])
-        scale = max(np.abs(ref).max() - np.abs(ref).min(), 1.0) if k in "xyz" else max(np.abs(ref).max(), 1e-2)
+        position = k in ("x", "y", "z")  # against the distance flown; the rest against their largest value
+        scale = max(np.ptp(np.abs(ref)), 1.0) if position else max(np.abs(ref).max(), 1e-2)
         assert np.abs(coarse[k] - ref).max() < 0.02 * scale, k
     assert np.degrees(np.hypot(coarse["roll"], coarse["pitch"])).max() > 5.0
 
