@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from chute_env.effects import EFFECTS
-from chute_env.eval.sysid_study import run_case
+from chute_env.eval.sysid_study import run_case, valid_design
 from chute_env.fileio import atomic_write
 from chute_env.scenario import load_scenario
 
@@ -156,7 +156,7 @@ def main(argv=None) -> int:
         counts = [int(x) for x in args.drops.split(",")]
     except ValueError:
         ap.error(f"--drops {args.drops!r}: allowed comma-separated integers 2-10")
-    if any(not 2 <= d <= 10 for d in counts) or args.uncontrolled >= min(counts):
+    if not all(valid_design(d, args.uncontrolled) for d in counts):
         ap.error(f"--drops {args.drops} with --uncontrolled {args.uncontrolled}: allowed drop counts 2-10, each "
                  f"above --uncontrolled")
     jobs = [(n, s, args.first_seed + k, args.method, args.turbulence, args.scenario, d, args.uncontrolled)

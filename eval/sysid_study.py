@@ -56,7 +56,14 @@ USER_MODULE = Path(__file__).resolve().parents[1] / "examples" / "user_effects.p
 # What a study row keeps of each round's candidates: the evidence every attribution rule reads.
 ATTRIBUTION_KEYS = ("name", "err_heldout", "err_channel_max", "direct_share", "err_direct_by_drop", "direct_channels",
                     "f_p", "worse_p", "worse_channel", "gain_p", "gain_channel", "whittle", "claimable")
-LIBRARY = tuple(EFFECTS)  # the candidates: the package's library, before any user module registers
+# The candidates: the package's own library (defined in chute_env.effects), whatever user module registered before
+# this import (a test or a session may have loaded one).
+LIBRARY = tuple(name for name, eff in EFFECTS.items() if type(eff).__module__ == "chute_env.effects")
+
+
+def valid_design(drops: int, uncontrolled: int) -> bool:
+    """A campaign the study can fly: 2-10 drops, of which 0 or more, and fewer than all, uncontrolled."""
+    return 2 <= drops <= 10 and 0 <= uncontrolled < drops
 
 
 def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-error", values=None, *,
@@ -66,7 +73,7 @@ def run_case(case: str, seed: int, work: Path, scenario, method: str = "output-e
     effects' parameters are drawn from :data:`DRAWS`, or given per effect name in ``values``. The campaign has
     ``drops`` drops (2-10; their seeds are seed * 10 + k), the first ``uncontrolled`` of them flown with neutral
     risers and the others with the ``excite`` input."""
-    if not (2 <= drops <= 10 and 0 <= uncontrolled < drops):
+    if not valid_design(drops, uncontrolled):
         raise ValueError(f"run_case: drops = {drops}, uncontrolled = {uncontrolled}; allowed 2 <= drops <= 10 and "
                          f"0 <= uncontrolled < drops")
     rng = np.random.default_rng(seed)
@@ -246,7 +253,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True)
     executor_options(ap)
     args = ap.parse_args(argv)
-    if not args.uncontrolled < args.drops <= 10:
+    if not valid_design(args.drops, args.uncontrolled):
         ap.error(f"--drops {args.drops} with --uncontrolled {args.uncontrolled}: allowed 2-10 drops, more than "
                  f"--uncontrolled")
     cases = args.cases.split(",")
