@@ -13,7 +13,7 @@ from chute_env.cli import main
 from chute_env.droplog import read_drop_log, write_drop_log
 from chute_env.effects import EFFECTS, parse_effect
 from chute_env.scenario import load_scenario
-from chute_env.synth import SensorConfig, write_campaign, write_synthetic_drop
+from chute_env.synth import SensorConfig, synthesize, write_campaign, write_synthetic_drop
 from chute_env.sysid import flight
 from chute_env.sysid.compatibility import (
     HOMOGENEITY_P,
@@ -153,6 +153,27 @@ def test_smoothing_splines_fitted_together_equal_those_fitted_one_by_one(monkeyp
     for a, b in zip(together, alone, strict=True):
         np.testing.assert_allclose(a(t), b(t), rtol=0, atol=1e-12)
     assert np.std(together[0](t) - np.sin(t / 7.0)) < 0.03  # smoothed, not interpolated: the noise is 0.05
+
+
+def test_the_yaw_rate_channel_measures_the_rate_as_logged_not_its_smoothed_spline(tmp_path):
+    """Against a model that flies the true yaw rate, the r channel's residual is the gyro's own noise: the measured
+    rate regresses on the truth with slope 1 and its residual does not follow the motion. The case found (session
+    33): drop 91071 of the sysid scenario at the full MIL-spec level, where the cross-validated smoothing spline of
+    the rates kept 0.77 of the motion; compared with the replay's unsmoothed rate, such an attenuation pulled a
+    calm-air thermal campaign's k_CD0 4-9 % off."""
+    sc = load_scenario("sysid", {"turbulence": {"intensity_scale": 1.0}})
+    write_synthetic_drop(tmp_path / "d", sc, make_controller("excite"), "excite", 91071)
+    f = load_flight(tmp_path / "d").shift_imu(SensorConfig().imu_time_offset_s)  # the IMU clock, known here
+    *_, sim = synthesize(sc, make_controller("excite"), 91071)
+    truth = sim.drop_log_columns(0, np.asarray(sc.drop_zone.target_m, dtype=float), 1.0 / sim.physics_dt)
+    r_true = np.interp(f.t, truth["t"], truth["r"])
+    rates = f.rates_b.copy()
+    rates[:, 2] = r_true
+    e = channels(f, ReplayOutput(f.pos_u, f.vel_u, f.euler, rates, f.lbar, len(f.t)), wind_basis(f))["r"]
+    assert r_true.std() > 2.0 * SensorConfig().rate_std_radps  # the drop turns: there is motion to attenuate
+    assert abs(np.polyfit(r_true, e + r_true, 1)[0] - 1.0) < 0.03  # the channel's measurement against the truth
+    assert abs(np.corrcoef(e, r_true)[0, 1]) < 0.1
+    assert e.std() < 1.2 * SensorConfig().rate_std_radps
 
 
 def test_replay_of_a_clean_drop_reproduces_it(tmp_path):

@@ -65,7 +65,11 @@ class Flight:
     pos_u: np.ndarray  # (n, 3) container centroid, m (x, y from the log origin, z MSL)
     vel_u: np.ndarray  # (n, 3) m/s
     euler: np.ndarray  # (n, 3) roll, pitch, yaw (rad; yaw unwrapped), of {b} in NED
-    rates_b: np.ndarray  # (n, 3) p, q, r (rad/s); NaN columns when the log has no rates
+    rates_b: np.ndarray  # (n, 3) p, q, r (rad/s) from their smoothing splines; NaN columns when the log has no rates
+    # (n, 3) the rates as logged, linearly interpolated to the grid: the output-error yaw-rate channel's measurement.
+    # The spline attenuates the rate's motion along with its noise while the replay's rate is not smoothed: with a
+    # 0.01 rad/s gyro in calm air the fitted k_CD0 of a thermal campaign moved 4-9 % off (docs/sysid.md).
+    rates_logged_b: np.ndarray
     yaw_rate_dot: np.ndarray  # (n,) dr/dt from the rate spline (rad/s^2)
     lbar: np.ndarray | None  # (n, 4) riser telemetry, None when the log has none
     action_t: np.ndarray  # times of the commanded-action samples (s)
@@ -78,6 +82,7 @@ class Flight:
     imu_offset_s: float
     notes: list[str] = field(default_factory=list)
     _imu_splines: tuple = ()
+    _rates_raw: tuple = ()  # (IMU stamp times, body rates (m, 3) rad/s) as logged; () without rates
     _gps_splines: tuple = ()  # (position splines, velocity splines), x y z each
     _gps_raw: tuple = ()  # (fix times, positions (m, 3), velocities (m, 3) or None): the fixes as logged
     _accel: tuple = ()  # (IMU stamp times, specific force (m, 3) in {b}, m/s^2) as logged; () without accelerometers
@@ -91,7 +96,7 @@ class Flight:
 
     def segment(self, i0: int, i1: int, name: str) -> Flight:
         """The grid samples i0..i1-1 as a flight of their own (a replay of it starts at t[i0], on the log clock)."""
-        arrays = ("t", "pos_u", "vel_u", "euler", "rates_b", "yaw_rate_dot")
+        arrays = ("t", "pos_u", "vel_u", "euler", "rates_b", "rates_logged_b", "yaw_rate_dot")
         out = dataclasses.replace(self, name=name, notes=list(self.notes),
                                   **{a: getattr(self, a)[i0:i1].copy() for a in arrays})
         if self.lbar is not None:
@@ -105,9 +110,12 @@ class Flight:
         self.euler = np.stack([s(tt) for s in eul_spl], axis=1)
         if rate_spl is None:
             self.rates_b, self.yaw_rate_dot = np.full((len(tt), 3), np.nan), np.full(len(tt), np.nan)
+            self.rates_logged_b = self.rates_b.copy()
         else:
             self.rates_b = np.stack([s(tt) for s in rate_spl], axis=1)
             self.yaw_rate_dot = rate_spl[2].derivative()(tt)
+            ti, rates = self._rates_raw
+            self.rates_logged_b = np.stack([np.interp(tt, ti, rates[:, j]) for j in range(3)], axis=1)
         self.imu_offset_s = offset_s
         return self
 
@@ -305,7 +313,7 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
             raise FlightDataError(f"{tpath}: line 1: column {c!r} is required for identification")
     tg, pos_spl, vel_spl, raw = _gps_track(tr, tpath, notes)
     sonde, system, atm = _sonde_and_meta(log, path, pos_spl[2](tg), notes)
-    ti, eul_spl, rate_spl = _imu(tr, tpath, notes)
+    ti, eul_spl, rate_spl, rates_raw = _imu(tr, tpath, notes)
     accel = _accelerometers(tr, tpath, notes)
     check_plausible(tpath, tg, pos_spl, ti, eul_spl, rate_spl, system=system,
                     temperature_offset_k=float(atm.get("temperature_offset_k", 0.0)),
@@ -316,7 +324,8 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
     return Flight(
         name=name, path=path, t=grid,
         pos_u=np.stack([s(grid) for s in pos_spl], axis=1), vel_u=np.stack([s(grid) for s in vel_spl], axis=1),
-        euler=np.empty((len(grid), 3)), rates_b=np.empty((len(grid), 3)), yaw_rate_dot=np.empty(len(grid)),
+        euler=np.empty((len(grid), 3)), rates_b=np.empty((len(grid), 3)), rates_logged_b=np.empty((len(grid), 3)),
+        yaw_rate_dot=np.empty(len(grid)),
         lbar=_telemetry(tr, grid, tpath, notes),
         action_t=t[act], action=tr["action"][act].astype(int),
         sonde=sonde,
@@ -326,7 +335,7 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
         temperature_offset_se_k=atm.get("temperature_offset_se_k"),
         temperature_levels=atm.get("temperature_levels"),
         imu_offset_s=0.0,
-        notes=notes, _imu_splines=(eul_spl, rate_spl), _gps_splines=(pos_spl, vel_spl),
+        notes=notes, _imu_splines=(eul_spl, rate_spl), _rates_raw=rates_raw, _gps_splines=(pos_spl, vel_spl),
         _gps_raw=raw, _accel=accel,
     ).shift_imu(0.0)
 
@@ -422,7 +431,8 @@ def _measured_atmosphere(log: DropLog, wpath: Path, z_track: np.ndarray, notes: 
 
 
 def _imu(tr: dict, tpath: Path, notes: list[str]):
-    """IMU sample times and smoothing splines of the attitude (yaw unwrapped) and, when logged, the body rates."""
+    """IMU sample times, smoothing splines of the attitude (yaw unwrapped) and, when logged, the body rates' splines
+    and the rates themselves ((times, (m, 3)); () without rates)."""
     if not all(c in tr for c in ("roll", "pitch", "yaw")):
         raise FlightDataError(f"{tpath}: line 1: attitude columns roll, pitch, yaw are required for identification")
     imu = np.isfinite(tr["roll"]) & np.isfinite(tr["pitch"]) & np.isfinite(tr["yaw"])
@@ -435,9 +445,9 @@ def _imu(tr: dict, tpath: Path, notes: list[str]):
     eul_spl = _splines(ti, eul)
     if not has_rates:
         notes.append(f"{tpath}: no body rates; the yaw equation error and the IMU clock offset are not available")
-        return ti, eul_spl, None
+        return ti, eul_spl, None, ()
     rates = np.stack([tr[c][imu] for c in ("p", "q", "r")], axis=1)
-    return ti, eul_spl, _splines(ti, rates)
+    return ti, eul_spl, _splines(ti, rates), (ti, rates)
 
 
 ACCEL_G_RANGE = (0.5, 1.5)  # the median |specific force| of a descent, in G0: about 1 (a ~ 0 on average)

@@ -13,7 +13,8 @@ channel    quantity                                                             
 ``vz``     vertical velocity                                                      0.3 m/s
 ``vz_hp``  vertical velocity residual less its 20-s moving average (periodic and  0.1 m/s
            fast vertical effects, free of the slow gust drift)
-``r``      yaw rate (the heading itself, which wraps, is reported, not fitted)    0.01 rad/s
+``r``      yaw rate as logged, interpolated to the grid, not its smoothing        0.01 rad/s
+           spline (the heading itself, which wraps, is reported, not fitted)
 ``tilt``   10-s RMS envelope of the tilt angle (phase-free: gust-excited swings    0.01 rad
            cannot be replayed, their size can: in the uncontrolled drops the
            replay's envelope is added in quadrature to the gust swing of
@@ -114,8 +115,8 @@ def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, 
     res["vz_hp"] = highpass(res["vz"])
     w = out.flying_weights(flight.t)
     res["_yaw"] = w * np.angle(np.exp(1j * (flight.euler[:, 2] - out.euler[:, 2])))
-    if np.isfinite(flight.rates_b[:, 2]).all():
-        res["r"] = w * (flight.rates_b[:, 2] - out.rates_b[:, 2])
+    if np.isfinite(flight.rates_logged_b[:, 2]).all():
+        res["r"] = w * (flight.rates_logged_b[:, 2] - out.rates_b[:, 2])
     res["tilt"] = w * (tilt_envelope(flight.euler) - np.hypot(tilt_envelope(out.euler), tilt_floor(flight)))
     if flight.lbar is not None:
         for k in range(4):
