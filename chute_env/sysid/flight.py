@@ -66,7 +66,8 @@ class Flight:
     vel_u: np.ndarray  # (n, 3) m/s
     euler: np.ndarray  # (n, 3) roll, pitch, yaw (rad; yaw unwrapped), of {b} in NED
     rates_b: np.ndarray  # (n, 3) p, q, r (rad/s) from their smoothing splines; NaN columns when the log has no rates
-    # (n, 3) the rates as logged, linearly interpolated to the grid: the output-error yaw-rate channel's measurement.
+    # (n, 3) the rates as logged, linearly interpolated to the grid on the IMU clock as it stands (shift_imu): the
+    # output-error yaw-rate channel's measurement.
     # The spline attenuates the rate's motion along with its noise while the replay's rate is not smoothed: with a
     # 0.01 rad/s gyro in calm air the fitted k_CD0 of a thermal campaign moved 4-9 % off (docs/sysid.md).
     rates_logged_b: np.ndarray
