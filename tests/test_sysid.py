@@ -29,7 +29,7 @@ from chute_env.sysid.flight import FlightDataError, load_flight
 from chute_env.sysid.pipeline import not_distinguished, run_sysid
 from chute_env.sysid.replay import AERO, ReplayOutput, replay
 from chute_env.sysid.report import write_report
-from chute_env.sysid.residuals import channels, normalized_parts, wind_basis
+from chute_env.sysid.residuals import channels, normalized_parts, residual_scales, wind_basis
 
 SCENARIO = load_scenario("sysid")
 
@@ -174,6 +174,32 @@ def test_the_yaw_rate_channel_measures_the_rate_as_logged_not_its_smoothed_splin
     assert abs(np.polyfit(r_true, e + r_true, 1)[0] - 1.0) < 0.03  # the channel's measurement against the truth
     assert abs(np.corrcoef(e, r_true)[0, 1]) < 0.1
     assert e.std() < 1.2 * SensorConfig().rate_std_radps
+
+
+def test_a_thermal_fit_from_the_truth_stays_there_with_a_noisy_gyro_in_calm_air(tmp_path):
+    """Consistency of the output-error estimator, an analytic limit: in calm air, with every sensor perfect but the
+    gyro's white noise (0.01 rad/s), a fit of a thermal campaign started at the truth stays there, since the noise is
+    white and the model is the one that flew. Compared with the smoothed rate it did not (session 33; the same
+    campaign, six drops of campaign 9107 with a +3.5 m/s column: k_CD0 1.208, w 3.47; two more campaigns 1.224 and
+    1.232, w 3.42 and 3.39; with the logged rate 1.198-1.200, w 3.50-3.51)."""
+    from chute_env.sysid.fit import Dataset, Structure, Term, fit
+
+    sc = load_scenario("sysid", {"turbulence": {"severity": "none"}})
+    gyro = SensorConfig(gps_horizontal_std_m=0, gps_vertical_std_m=0, gps_velocity_std_mps=0, attitude_std_rad=0,
+                        attitude_bias_std_rad=0, rate_bias_std_radps=0, imu_time_offset_s=0, accel_std_mps2=0,
+                        accel_bias_std_mps2=0, riser_length_std=0, sonde_std_mps=0, sonde_bias_std_mps=0,
+                        sonde_spacing_m=20)  # 20 m levels resolve the shear near the ground (docs/sysid.md, section 2)
+    column = EFFECTS["vertical_air"]
+    truth = column.values({"w_peak_mps": 3.5, "radius_m": 1050.0, "x_m": 0.0, "y_m": 0.0})
+    paths = write_campaign(tmp_path / "c", sc, [91070 + k for k in range(6)], uncontrolled=2,
+                           effects=((column, truth),), sensors=gyro)
+    data = Dataset([load_flight(p) for p in paths])
+    start = Structure([Term(AERO, AERO.values({}), ("k_cd0", "k_cda", "k_cm")),
+                       Term(column, dict(truth), tuple(truth))])
+    data.scales = residual_scales(data.residual_sets([start])[0])
+    found = fit(data, start).structure
+    assert abs(found.terms[0].values["k_cd0"] - 1.2) < 0.006
+    assert abs(found.terms[1].values["w_peak_mps"] - 3.5) < 0.02
 
 
 def test_replay_of_a_clean_drop_reproduces_it(tmp_path):
