@@ -36,6 +36,7 @@ from chute_env.droplog import ACCEL_COLUMNS, DropLog, DropLogError, read_drop_lo
 from chute_env.frames import euler_rate_matrix, euler_to_quat, r_ub_batch
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.params import ConfigError, SystemParams, validate_model
+from chute_env.sysid.sounding import MIN_LEVELS, smoothed_profile
 from chute_env.wind import WindProfile
 
 GRID_DT = 0.5  # s, the identification grid
@@ -390,18 +391,25 @@ def _sonde_and_meta(log: DropLog, path: Path | None, z_track: np.ndarray, notes:
     wpath = path / "wind.csv" if path else Path("wind.csv")
     if log.wind["z"].size < 2:
         raise FlightDataError(f"{wpath}: need at least two sonde levels")
-    try:
-        sonde = WindProfile(log.wind["z"], np.stack([log.wind["wx"], log.wind["wy"]], axis=1))
-    except ValueError as exc:
-        raise FlightDataError(f"{wpath}: {exc}") from None
     meta = log.meta
     mpath = path / "meta.json" if path else Path("meta.json")
+    if "drop_zone_elevation_m" not in meta:
+        raise FlightDataError(f"{mpath}: key 'drop_zone_elevation_m' is required")
+    try:
+        sonde, spread = smoothed_profile(log.wind["z"], np.stack([log.wind["wx"], log.wind["wy"]], axis=1),
+                                         float(meta["drop_zone_elevation_m"]))
+    except ValueError as exc:
+        raise FlightDataError(f"{wpath}: {exc}") from None
+    if spread is None:
+        notes.append(f"wind.csv: {log.wind['z'].size} sonde levels, interpolated as written (smoothing needs "
+                     f"{MIN_LEVELS})")
+    else:
+        notes.append(f"wind.csv: {log.wind['z'].size} sonde levels smoothed (spline in log height, cross-validated); "
+                     f"the levels' RMS about it {spread[0]:.2f} m/s east, {spread[1]:.2f} north")
     try:
         system = validate_model(SystemParams, meta.get("system", {}), source=str(mpath) + ": system")
     except ConfigError as exc:
         raise FlightDataError(str(exc)) from None
-    if "drop_zone_elevation_m" not in meta:
-        raise FlightDataError(f"{mpath}: key 'drop_zone_elevation_m' is required")
     z_lo, z_hi = float(log.wind["z"][0]), float(log.wind["z"][-1])
     if z_lo > z_track.min() + 50.0 or z_hi < z_track.max() - 50.0:
         notes.append(f"wind.csv: the sonde covers {z_lo:.0f}-{z_hi:.0f} m, the flight {z_track.min():.0f}-"
