@@ -202,6 +202,27 @@ def test_a_thermal_fit_from_the_truth_stays_there_with_a_noisy_gyro_in_calm_air(
     assert abs(found.terms[1].values["w_peak_mps"] - 3.5) < 0.02
 
 
+def test_a_fit_from_the_truth_stays_there_with_a_noisy_high_rate_sonde_in_calm_air(tmp_path):
+    """The same consistency with every sensor perfect but the sonde, at its default error (0.7 m/s, independent at
+    each level, and a 0.5 m/s bias) on levels every 20 m: the replay flies in the smoothed profile
+    (chute_env.sysid.sounding), so the fit of an effect-free campaign started at the truth stays near it. With the
+    levels interpolated as written the level-to-level noise was shear that swung the replays, and the fit lowered
+    the pitch stiffness to remove the swing (session 34, campaigns 93400, 93410, 93420: k_CDalpha 0.75-0.78, k_Cm
+    0.10-0.16; smoothed 1.249-1.270 and 0.597-0.612; truth 1.25, 0.6)."""
+    from chute_env.sysid.fit import Dataset, Structure, Term, fit
+
+    sc = load_scenario("sysid", {"turbulence": {"severity": "none"}})
+    sonde = SensorConfig(gps_horizontal_std_m=0, gps_vertical_std_m=0, gps_velocity_std_mps=0, attitude_std_rad=0,
+                         attitude_bias_std_rad=0, rate_std_radps=0, rate_bias_std_radps=0, imu_time_offset_s=0,
+                         accel_std_mps2=0, accel_bias_std_mps2=0, riser_length_std=0, sonde_spacing_m=20)
+    data = Dataset([load_flight(p) for p in write_campaign(tmp_path / "c", sc, [93400 + k for k in range(6)],
+                                                           uncontrolled=2, sensors=sonde)])
+    start = Structure([Term(AERO, AERO.values({}), ("k_cd0", "k_cda", "k_cm"))])
+    data.scales = residual_scales(data.residual_sets([start])[0])
+    found = fit(data, start).structure.terms[0].values
+    assert abs(found["k_cda"] - 1.25) < 0.05 and abs(found["k_cm"] - 0.6) < 0.03, found
+
+
 def test_replay_of_a_clean_drop_reproduces_it(tmp_path):
     """No turbulence, perfect sensors and sonde: the replay from the logged state with the true parameters must
     follow the drop (initial state, payload offset, command timing and riser model all consistent)."""
