@@ -12,7 +12,7 @@ So the replay's wind is a smoothing spline of each component (:func:`scipy.inter
 its smoothness chosen by generalized cross-validation (no stated sonde error needed), in the surface layer's
 coordinate ln(h + H0) of the height h above ground: the log wind law of the surface layer (and the power law,
 nearly) is a straight line in it, so a smoothness penalty there keeps the near-ground shear while it damps the
-noise aloft. H0 = 10 m is a choice (the errors on a power-law profile hardly change from 3 to 100 m). Below the
+noise aloft. H0 = 10 m is a choice (3 to 100 m moved the errors on a power-law profile by 0.06 m/s at most). Below the
 ground the coordinate continues along its tangent, so it increases strictly with any level. A known limit of
 cross-validation: a feature one level wide (a jet sampled once) cannot be told from noise and is smoothed away;
 the residual RMS the note reports says how much was taken off.
