@@ -395,9 +395,9 @@ def _sonde_and_meta(log: DropLog, path: Path | None, z_track: np.ndarray, notes:
     mpath = path / "meta.json" if path else Path("meta.json")
     if "drop_zone_elevation_m" not in meta:
         raise FlightDataError(f"{mpath}: key 'drop_zone_elevation_m' is required")
+    z_ground = float(meta["drop_zone_elevation_m"])  # a number in range: read_drop_log checked it
     try:
-        sonde, spread = smoothed_profile(log.wind["z"], np.stack([log.wind["wx"], log.wind["wy"]], axis=1),
-                                         float(meta["drop_zone_elevation_m"]))
+        sonde, spread = smoothed_profile(log.wind["z"], np.stack([log.wind["wx"], log.wind["wy"]], axis=1), z_ground)
     except ValueError as exc:
         raise FlightDataError(f"{wpath}: {exc}") from None
     if spread is None:

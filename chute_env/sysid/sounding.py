@@ -1,21 +1,21 @@
 """The dropsonde's wind levels as a noisy measurement of the mean wind a replay flies in.
 
-A sonde's level winds carry its error, independent from level to level in large part (the synthetic drops draw
-it so: :class:`chute_env.synth.SensorConfig` ``sonde_std_mps``). Interpolated linearly, every level-to-level jump
-of that noise becomes shear along the replay's path, which swings the canopy; the fit then removes the swing by
-lowering the pitch stiffness: in calm air, levels every 20 m with 0.7 m/s noise took a fit started at the truth
-to k_CDalpha 0.19-0.44 and k_Cm near 0 (truth 1.25, 0.6; docs/sysid.md). Coarse levels fail the other way:
-linear interpolation between levels 100 m apart misses the surface layer's shear, where the wind falls steeply
-to the ground, and the replay's last 20 s tilt off the drop's by about 1 deg with perfect sensors.
+A sonde's level winds carry its error, independent from level to level in large part (the synthetic drops draw it
+so: :class:`chute_env.synth.SensorConfig` ``sonde_std_mps``). Interpolated linearly, every level-to-level jump of
+that noise becomes shear along the replay's path, which swings the canopy; the fit then removes the swing by
+lowering the pitch stiffness: in calm air, levels every 20 m with 0.7 m/s noise took a fit started at the truth to
+k_CDalpha 0.19-0.44 and k_Cm near 0 (truth 1.25, 0.6; docs/sysid.md). Coarse levels fail the other way: linear
+interpolation between levels 100 m apart misses the surface layer's shear, where the wind falls steeply to the
+ground, and the replay's last 20 s tilt off the drop's by about 1 deg with perfect sensors.
 
-So the replay's wind is a smoothing spline of each component (:func:`scipy.interpolate.make_smoothing_spline`),
-its smoothness chosen by generalized cross-validation (no stated sonde error needed), in the surface layer's
-coordinate ln(h + H0) of the height h above ground: the log wind law of the surface layer (and the power law,
-nearly) is a straight line in it, so a smoothness penalty there keeps the near-ground shear while it damps the
-noise aloft. H0 = 10 m is a choice (3 to 100 m moved the errors on a power-law profile by 0.06 m/s at most). Below the
-ground the coordinate continues along its tangent, so it increases strictly with any level. A known limit of
-cross-validation: a feature one level wide (a jet sampled once) cannot be told from noise and is smoothed away;
-the residual RMS the note reports says how much was taken off.
+So the replay's wind is a smoothing spline of each component (:func:`scipy.interpolate.make_smoothing_spline`), its
+smoothness chosen by generalized cross-validation (no stated sonde error needed), in the surface layer's coordinate
+ln(h + H0) of the height h above ground: the log wind law of the surface layer (and the power law, nearly) is a
+straight line in it, so a smoothness penalty there keeps the near-ground shear while it damps the noise aloft. H0 =
+10 m is a choice (3 to 100 m moved the errors on a power-law profile by 0.06 m/s at most). Below the ground the
+coordinate continues along its tangent, so it increases strictly with any level. A known limit of cross-validation:
+a feature one level wide (a jet sampled once) cannot be told from noise and is smoothed away; the residual RMS the
+note reports says how much was taken off.
 """
 
 from __future__ import annotations
