@@ -176,28 +176,40 @@ def test_the_yaw_rate_channel_measures_the_rate_as_logged_not_its_smoothed_splin
     assert e.std() < 1.2 * SensorConfig().rate_std_radps
 
 
+# The sensor errors of synth-drop; the calm-air consistency tests switch all off but the one they study.
+SENSOR_ERRORS = ("gps_horizontal_std_m", "gps_vertical_std_m", "gps_velocity_std_mps", "attitude_std_rad",
+                 "attitude_bias_std_rad", "rate_std_radps", "rate_bias_std_radps", "imu_time_offset_s",
+                 "accel_std_mps2", "accel_bias_std_mps2", "riser_length_std", "sonde_std_mps", "sonde_bias_std_mps")
+
+
+def _calm_campaign_fit_from_the_truth(folder, first_seed, start, *, errors, effects=()):
+    """Fit a six-drop calm-air campaign (two uncontrolled; only the sensor ``errors`` named on, sonde levels every
+    20 m, which resolve the shear near the ground: docs/sysid.md, section 2) from the structure ``start``."""
+    from chute_env.sysid.fit import Dataset, fit
+
+    sensors = SensorConfig(sonde_spacing_m=20, **{k: 0 for k in SENSOR_ERRORS if k not in errors})
+    sc = load_scenario("sysid", {"turbulence": {"severity": "none"}})
+    paths = write_campaign(folder, sc, [first_seed + k for k in range(6)], uncontrolled=2, effects=effects,
+                           sensors=sensors)
+    data = Dataset([load_flight(p) for p in paths])
+    data.scales = residual_scales(data.residual_sets([start])[0])
+    return fit(data, start).structure
+
+
 def test_a_thermal_fit_from_the_truth_stays_there_with_a_noisy_gyro_in_calm_air(tmp_path):
     """Consistency of the output-error estimator, an analytic limit: in calm air, with every sensor perfect but the
     gyro's white noise (0.01 rad/s), a fit of a thermal campaign started at the truth stays there, since the noise is
     white and the model is the one that flew. Compared with the smoothed rate it did not (session 33; the same
     campaign, six drops of campaign 9107 with a +3.5 m/s column: k_CD0 1.208, w 3.47; two more campaigns 1.224 and
     1.232, w 3.42 and 3.39; with the logged rate 1.198-1.200, w 3.50-3.51)."""
-    from chute_env.sysid.fit import Dataset, Structure, Term, fit
+    from chute_env.sysid.fit import Structure, Term
 
-    sc = load_scenario("sysid", {"turbulence": {"severity": "none"}})
-    gyro = SensorConfig(gps_horizontal_std_m=0, gps_vertical_std_m=0, gps_velocity_std_mps=0, attitude_std_rad=0,
-                        attitude_bias_std_rad=0, rate_bias_std_radps=0, imu_time_offset_s=0, accel_std_mps2=0,
-                        accel_bias_std_mps2=0, riser_length_std=0, sonde_std_mps=0, sonde_bias_std_mps=0,
-                        sonde_spacing_m=20)  # 20 m levels resolve the shear near the ground (docs/sysid.md, section 2)
     column = EFFECTS["vertical_air"]
     truth = column.values({"w_peak_mps": 3.5, "radius_m": 1050.0, "x_m": 0.0, "y_m": 0.0})
-    paths = write_campaign(tmp_path / "c", sc, [91070 + k for k in range(6)], uncontrolled=2,
-                           effects=((column, truth),), sensors=gyro)
-    data = Dataset([load_flight(p) for p in paths])
     start = Structure([Term(AERO, AERO.values({}), ("k_cd0", "k_cda", "k_cm")),
                        Term(column, dict(truth), tuple(truth))])
-    data.scales = residual_scales(data.residual_sets([start])[0])
-    found = fit(data, start).structure
+    found = _calm_campaign_fit_from_the_truth(tmp_path / "c", 91070, start, errors=("rate_std_radps",),
+                                              effects=((column, truth),))
     assert abs(found.terms[0].values["k_cd0"] - 1.2) < 0.006
     assert abs(found.terms[1].values["w_peak_mps"] - 3.5) < 0.02
 
@@ -209,17 +221,11 @@ def test_a_fit_from_the_truth_stays_there_with_a_noisy_high_rate_sonde_in_calm_a
     levels interpolated as written the level-to-level noise was shear that swung the replays, and the fit lowered
     the pitch stiffness to remove the swing (session 34, campaigns 93400, 93410, 93420: k_CDalpha 0.75-0.78, k_Cm
     0.10-0.16; smoothed 1.249-1.270 and 0.597-0.612; truth 1.25, 0.6)."""
-    from chute_env.sysid.fit import Dataset, Structure, Term, fit
+    from chute_env.sysid.fit import Structure, Term
 
-    sc = load_scenario("sysid", {"turbulence": {"severity": "none"}})
-    sonde = SensorConfig(gps_horizontal_std_m=0, gps_vertical_std_m=0, gps_velocity_std_mps=0, attitude_std_rad=0,
-                         attitude_bias_std_rad=0, rate_std_radps=0, rate_bias_std_radps=0, imu_time_offset_s=0,
-                         accel_std_mps2=0, accel_bias_std_mps2=0, riser_length_std=0, sonde_spacing_m=20)
-    data = Dataset([load_flight(p) for p in write_campaign(tmp_path / "c", sc, [93400 + k for k in range(6)],
-                                                           uncontrolled=2, sensors=sonde)])
     start = Structure([Term(AERO, AERO.values({}), ("k_cd0", "k_cda", "k_cm"))])
-    data.scales = residual_scales(data.residual_sets([start])[0])
-    found = fit(data, start).structure.terms[0].values
+    found = _calm_campaign_fit_from_the_truth(tmp_path / "c", 93400, start,
+                                              errors=("sonde_std_mps", "sonde_bias_std_mps")).terms[0].values
     assert abs(found["k_cda"] - 1.25) < 0.05 and abs(found["k_cm"] - 0.6) < 0.03, found
 
 
