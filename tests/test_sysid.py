@@ -29,7 +29,14 @@ from chute_env.sysid.flight import FlightDataError, load_flight
 from chute_env.sysid.pipeline import not_distinguished, run_sysid
 from chute_env.sysid.replay import AERO, ReplayOutput, replay
 from chute_env.sysid.report import write_report
-from chute_env.sysid.residuals import channels, normalized_parts, residual_scales, wind_basis
+from chute_env.sysid.residuals import (
+    ALTITUDE_PRIOR_M,
+    SIGMA,
+    channels,
+    normalized_parts,
+    residual_scales,
+    wind_basis,
+)
 
 SCENARIO = load_scenario("sysid")
 
@@ -176,6 +183,25 @@ def test_the_yaw_rate_channel_measures_the_rate_as_logged_not_its_smoothed_splin
     assert e.std() < 1.2 * SensorConfig().rate_std_radps
 
 
+def test_a_constant_altitude_error_of_the_replay_is_profiled_out_of_the_altitude_channel(one_drop):
+    """A replay that flies the measured descent 1.8 m high throughout (an initial-altitude error, the largest seen
+    on a spline's first sample in session 34) leaves the z channel as it was but for the prior's share: the offset
+    comes out in ``_altitude_offset``. Without the profiling the whole channel moved by 1.8 m."""
+    f = load_flight(one_drop)
+    basis = wind_basis(f)
+
+    def res(dz):
+        pos = f.pos_u + np.array([0.0, 0.0, dz])
+        return channels(f, ReplayOutput(pos, f.vel_u, f.euler, f.rates_b, f.lbar, len(f.t)), basis)
+
+    r0, r1 = res(0.0), res(1.8)
+    shrink = (SIGMA["z"] / ALTITUDE_PRIOR_M) ** 2 / (len(f.t) + (SIGMA["z"] / ALTITUDE_PRIOR_M) ** 2)
+    assert shrink < 0.05  # a drop's samples outweigh the prior
+    np.testing.assert_allclose(r1["z"] - r0["z"], -1.8 * shrink, rtol=0, atol=1e-9)
+    assert abs(r0["_altitude_offset"] - r1["_altitude_offset"] - 1.8 * (1.0 - shrink)) < 1e-9
+    np.testing.assert_array_equal(r1["vz"], r0["vz"])
+
+
 # The sensor errors of synth-drop; the calm-air consistency tests switch all off but the one they study.
 SENSOR_ERRORS = ("gps_horizontal_std_m", "gps_vertical_std_m", "gps_velocity_std_mps", "attitude_std_rad",
                  "attitude_bias_std_rad", "rate_std_radps", "rate_bias_std_radps", "imu_time_offset_s",
@@ -227,6 +253,20 @@ def test_a_fit_from_the_truth_stays_there_with_a_noisy_high_rate_sonde_in_calm_a
     found = _calm_campaign_fit_from_the_truth(tmp_path / "c", 93400, start,
                                               errors=("sonde_std_mps", "sonde_bias_std_mps")).terms[0].values
     assert abs(found["k_cda"] - 1.25) < 0.05 and abs(found["k_cm"] - 0.6) < 0.03, found
+
+
+def test_a_fit_from_the_truth_stays_there_with_a_noisy_gps_altitude_in_calm_air(tmp_path):
+    """The same consistency with every sensor perfect but the GPS altitude's white noise (3 m): the replay starts at
+    the altitude spline's first value, in error by up to 2 m, and that error is profiled out of the z channel as a
+    constant offset per drop (chute_env.sysid.residuals.altitude_offset). Taken as known, it pulled the fit
+    (session 35, effect-free campaigns 93500, 93510, 93520: k_CD0 1.2017, 1.2011, 1.2017 and k_CDalpha 1.244,
+    1.285, 1.235; profiled 1.2001, 1.2001, 1.2000 and 1.257, 1.256, 1.255; truth 1.2, 1.25)."""
+    from chute_env.sysid.fit import Structure, Term
+
+    start = Structure([Term(AERO, AERO.values({}), ("k_cd0", "k_cda", "k_cm"))])
+    found = _calm_campaign_fit_from_the_truth(tmp_path / "c", 93510, start,
+                                              errors=("gps_vertical_std_m",)).terms[0].values
+    assert abs(found["k_cd0"] - 1.2) < 0.0006 and abs(found["k_cda"] - 1.25) < 0.02, found
 
 
 def test_replay_of_a_clean_drop_reproduces_it(tmp_path):

@@ -9,7 +9,7 @@ turbulence or sensor noise dominates it:
 channel    quantity                                                               scale
 =========  =====================================================================  =======
 ``x, y``   horizontal container position after the wind reconstruction below      5 m
-``z``      altitude                                                               5 m
+``z``      altitude less a constant offset per drop (below)                       5 m
 ``vz``     vertical velocity                                                      0.3 m/s
 ``vz_hp``  vertical velocity residual less its 20-s moving average (periodic and  0.1 m/s
            fast vertical effects, free of the slow gust drift)
@@ -28,6 +28,13 @@ piecewise-linear wind correction dw(z) (nodes every ``WIND_NODE_M`` m of altitud
 descent, dp(t) = int_0^t dw(z(s)) ds, fitted by ridge regression (prior sigma ``WIND_PRIOR_MPS``) inside every
 evaluation (variable projection). Horizontal model errors that vary more slowly than the node spacing are
 absorbed by it; they remain visible in the heading, riser and vertical channels.
+
+Altitude offset. The replay starts at the measured altitude spline's value at the log's first sample, where a
+spline's error is largest (up to 1.8 m against 0.3-0.5 m RMS along a flight with the GPS's 3 m vertical noise), and
+that start error then stands in the whole ``z`` channel, which the fit explained through the drag (a calm campaign
+with the GPS's vertical noise only, fitted from the truth: k_CDalpha 1.14, 1.26 from the true start; truth 1.25).
+A constant offset per drop is profiled out of ``z`` by ridge regression (prior sigma ``ALTITUDE_PRIOR_M``), as the
+wind correction is out of ``x, y``.
 
 Equation-error residuals (:func:`equation_errors`) use the smoothed measured states and the spline derivatives:
 the yaw channel N_missing = (I_zz + alpha66) (dr/dt - f_r(x)) and the vertical channel, the air's vertical
@@ -58,6 +65,7 @@ if TYPE_CHECKING:  # annotations only: replay imports this module's helpers, not
 SIGMA = {"x": 5.0, "y": 5.0, "z": 5.0, "vz": 0.3, "vz_hp": 0.1, "r": 0.01, "tilt": 0.01, "riser": 0.03}
 WIND_NODE_M = 150.0
 WIND_PRIOR_MPS = 1.5
+ALTITUDE_PRIOR_M = 2.0
 TILT_WINDOW_S = 10.0
 WHITTLE_Q = 1.4  # the local spectrum's window: a factor in frequency either side
 
@@ -94,6 +102,13 @@ def wind_correction(a: np.ndarray, e_h: np.ndarray) -> np.ndarray:
     return np.linalg.solve(lhs, a.T @ e_h / SIGMA["x"] ** 2)
 
 
+def altitude_offset(e_z: np.ndarray) -> float:
+    """Ridge estimate (prior sigma ``ALTITUDE_PRIOR_M``) of a constant offset (m) in the altitude residuals
+    e_z (n,), NaN samples left out: the replay's initial-altitude error."""
+    ok = np.isfinite(e_z)
+    return float(np.sum(e_z[ok]) / (ok.sum() + (SIGMA["z"] / ALTITUDE_PRIOR_M) ** 2))
+
+
 def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, np.ndarray]:
     """Raw residual channels (measured - model) on the grid; NaN where a channel has no data. Each sample's
     residual is a continuous function of the parameters, so that the cost is too (and its finite-difference
@@ -110,7 +125,9 @@ def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, 
     e_h = flight.pos_u[:, :2] - pos[:, :2]
     c = wind_correction(basis, e_h)
     e_h = e_h - basis @ c
-    res = {"x": e_h[:, 0], "y": e_h[:, 1], "z": flight.pos_u[:, 2] - pos[:, 2]}
+    e_z = flight.pos_u[:, 2] - pos[:, 2]
+    dz = altitude_offset(e_z)
+    res = {"x": e_h[:, 0], "y": e_h[:, 1], "z": e_z - dz}
     res["vz"] = flight.vel_u[:, 2] - out.vel_u[:, 2]
     res["vz_hp"] = highpass(res["vz"])
     w = out.flying_weights(flight.t)
@@ -124,6 +141,7 @@ def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, 
     if not out.valid:
         res = {k: np.full(n, 1e3 * scale_of(k)) for k in res}
     res["_wind_correction"] = c
+    res["_altitude_offset"] = dz
     return res
 
 
