@@ -52,14 +52,17 @@ def test_the_swing_matches_the_measured_tilt_of_effect_free_uncontrolled_drops(f
 def test_the_tilt_channel_adds_the_floor_to_the_replay_in_quadrature(free_drops):
     f = free_drops[1]
     out = replay([f], [(0, ((AERO, AERO.values({})),))])[0]
-    bare = channels(f, out, wind_basis(f))["tilt"]
+    res = channels(f, out, wind_basis(f))
+    bare = res["tilt"]
     f.tilt_floor = gust_swing(f, 1.0)
     try:
         floored = channels(f, out, wind_basis(f))["tilt"]
         g = tilt_floor(f)
     finally:
         f.tilt_floor = None
-    measured = tilt_envelope(f.euler)
+    euler = f.euler.copy()
+    euler[:, :2] -= res["_attitude_offset"]  # the attitude's offset from the replay, profiled out
+    measured = tilt_envelope(euler)
     whole = slice(0, out.n_flying - 1)  # the touchdown sample is tapered by the share of its step flown
     np.testing.assert_allclose(floored[whole], (measured - np.hypot(measured - bare, g))[whole])
     # The gustless replay of an uncontrolled drop falls short of the measured swing; with the floor, not so.

@@ -162,6 +162,38 @@ def test_smoothing_splines_fitted_together_equal_those_fitted_one_by_one(monkeyp
     assert np.std(together[0](t) - np.sin(t / 7.0)) < 0.03  # smoothed, not interpolated: the noise is 0.05
 
 
+# The sensor errors of synth-drop; the sensor-error tests switch all off but the one they study.
+SENSOR_ERRORS = ("gps_horizontal_std_m", "gps_vertical_std_m", "gps_velocity_std_mps", "attitude_std_rad",
+                 "attitude_bias_std_rad", "rate_std_radps", "rate_bias_std_radps", "imu_time_offset_s",
+                 "accel_std_mps2", "accel_bias_std_mps2", "riser_length_std", "sonde_std_mps", "sonde_bias_std_mps")
+
+
+def test_the_vertical_velocity_channel_measures_the_gps_velocity_as_logged(tmp_path):
+    """Against a model that flies the true velocity, the vz channel's residual is the GPS velocity's own noise (0.1
+    m/s), not a smoothing of the motion: on four excited drops of a calm campaign (each sensor perfect but that one)
+    the measured high-passed vz regresses on the truth with slope 1 and its error does not follow the motion. Its
+    smoothing spline, measured before (session 35, campaign 93700): slope 0.94, the error's correlation with the
+    motion -0.21, which pulled calm-air fits of k_CDalpha from the truth 0.07-0.10 low (1.15-1.18 for 1.25)."""
+    sc = load_scenario("sysid", {"turbulence": {"severity": "none"}})
+    flights = {}
+    for tag, errors in (("truth", ()), ("measured", ("gps_velocity_std_mps",))):
+        sensors = SensorConfig(**{k: 0 for k in SENSOR_ERRORS if k not in errors})
+        paths = write_campaign(tmp_path / tag, sc, [93700 + k for k in range(4)], uncontrolled=0, sensors=sensors)
+        flights[tag] = [load_flight(p) for p in paths]
+    truth, measured = [], []
+    for a, b in zip(flights["truth"], flights["measured"], strict=True):
+        n = min(len(a.t), len(b.t))
+        a, b = a.segment(0, n, a.name), b.segment(0, n, b.name)
+        e = channels(b, ReplayOutput(b.pos_u, a.vel_u, b.euler, b.rates_b, b.lbar, n), wind_basis(b))["vz_hp"]
+        truth.append(flight.highpass(a.vel_u[:, 2]))
+        measured.append(e + truth[-1])
+    x, y = np.concatenate(truth), np.concatenate(measured)
+    assert x.std() > 0.1  # the pulls move the descent rate: there is motion to attenuate
+    assert abs(np.polyfit(x, y, 1)[0] - 1.0) < 0.05
+    assert abs(np.corrcoef(x, y - x)[0, 1]) < 0.1
+    assert (y - x).std() < 1.2 * SensorConfig().gps_velocity_std_mps
+
+
 def test_the_yaw_rate_channel_measures_the_rate_as_logged_not_its_smoothed_spline(tmp_path):
     """Against a model that flies the true yaw rate, the r channel's residual is the gyro's own noise: the measured
     rate regresses on the truth with slope 1 and its residual does not follow the motion. The case found (session
@@ -200,12 +232,6 @@ def test_a_constant_altitude_error_of_the_replay_is_profiled_out_of_the_altitude
     np.testing.assert_allclose(r1["z"] - r0["z"], -1.8 * shrink, rtol=0, atol=1e-9)
     assert abs(r0["_altitude_offset"] - r1["_altitude_offset"] - 1.8 * (1.0 - shrink)) < 1e-9
     np.testing.assert_array_equal(r1["vz"], r0["vz"])
-
-
-# The sensor errors of synth-drop; the calm-air consistency tests switch all off but the one they study.
-SENSOR_ERRORS = ("gps_horizontal_std_m", "gps_vertical_std_m", "gps_velocity_std_mps", "attitude_std_rad",
-                 "attitude_bias_std_rad", "rate_std_radps", "rate_bias_std_radps", "imu_time_offset_s",
-                 "accel_std_mps2", "accel_bias_std_mps2", "riser_length_std", "sonde_std_mps", "sonde_bias_std_mps")
 
 
 def _calm_campaign_fit_from_the_truth(folder, first_seed, start, *, errors, effects=()):
@@ -253,6 +279,21 @@ def test_a_fit_from_the_truth_stays_there_with_a_noisy_high_rate_sonde_in_calm_a
     found = _calm_campaign_fit_from_the_truth(tmp_path / "c", 93400, start,
                                               errors=("sonde_std_mps", "sonde_bias_std_mps")).terms[0].values
     assert abs(found["k_cda"] - 1.25) < 0.05 and abs(found["k_cm"] - 0.6) < 0.03, found
+
+
+def test_a_fit_from_the_truth_stays_there_with_a_biased_attitude_sensor_in_calm_air(tmp_path):
+    """The same consistency with every sensor perfect but the attitude's bias (0.005 rad per axis, constant along a
+    drop, as an AHRS's with its mounting error): a constant tilt offset adds to the measured tilt envelope, and the
+    fit moved the pitch stiffness to match it. The roll and pitch offset from the replay is profiled out of the
+    measured attitude (chute_env.sysid.residuals.attitude_offset). Before (session 35, campaign 93800, and dev
+    campaigns 9240, 9250, 9260 with 100 m sonde levels): k_Cm 0.588, and 0.622, 0.630, 0.631; profiled 0.601, and
+    0.598, 0.598, 0.597 (standard error 0.001; truth 0.6)."""
+    from chute_env.sysid.fit import Structure, Term
+
+    start = Structure([Term(AERO, AERO.values({}), ("k_cd0", "k_cda", "k_cm"))])
+    found = _calm_campaign_fit_from_the_truth(tmp_path / "c", 93800, start,
+                                              errors=("attitude_bias_std_rad",)).terms[0].values
+    assert abs(found["k_cm"] - 0.6) < 0.005 and abs(found["k_cda"] - 1.25) < 0.02, found
 
 
 def test_a_fit_from_the_truth_stays_there_with_a_noisy_gps_altitude_in_calm_air(tmp_path):

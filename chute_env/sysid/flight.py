@@ -161,6 +161,16 @@ class Flight:
             return p, np.full_like(p, np.nan)
         return p, np.stack([np.interp(tt, tg, vel[:, j]) for j in range(3)], axis=1)
 
+    def vertical_velocity_logged(self) -> np.ndarray:
+        """(n,) the GPS vertical velocity (m/s, up) as logged, linearly interpolated to the grid (latency removed):
+        the output-error vertical-velocity channels' measurement; the position spline's derivative where the log
+        has no velocity columns. The velocity's smoothing spline attenuates the descent rate's response to the
+        riser pulls along with the noise (regression slope 0.88-0.97 on the excited drops of a calm campaign with
+        the default 0.1 m/s noise) while the replay's velocity is not smoothed, which pulled the drag's alpha
+        factor down (docs/sysid.md, section 2)."""
+        v = self.gps_fixes_on_grid()[1][:, 2]
+        return v if np.isfinite(v).all() else self.vel_u[:, 2]
+
     def shift_gps(self, latency_s: float) -> Flight:
         """Resample position and velocity for a GPS ``latency_s`` behind the IMU clock (stamp = true + latency)."""
         pos_spl, vel_spl = self._gps_splines

@@ -66,6 +66,7 @@ SIGMA = {"x": 5.0, "y": 5.0, "z": 5.0, "vz": 0.3, "vz_hp": 0.1, "r": 0.01, "tilt
 WIND_NODE_M = 150.0
 WIND_PRIOR_MPS = 1.5
 ALTITUDE_PRIOR_M = 2.0
+ATTITUDE_PRIOR_RAD = 0.01  # an AHRS's roll and pitch bias with the IMU's mounting error: about half a degree
 TILT_WINDOW_S = 10.0
 WHITTLE_Q = 1.4  # the local spectrum's window: a factor in frequency either side
 
@@ -109,6 +110,14 @@ def altitude_offset(e_z: np.ndarray) -> float:
     return float(np.sum(e_z[ok]) / (ok.sum() + (SIGMA["z"] / ALTITUDE_PRIOR_M) ** 2))
 
 
+def attitude_offset(d: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Ridge estimate (prior sigma ``ATTITUDE_PRIOR_RAD``) of a constant roll and pitch offset (rad, (2,)) in the
+    attitude differences d (n, 2), measured - replay, each sample weighted by ``weights`` (n,; NaN as 0, so that a
+    sample enters at the replay's touchdown continuously): the attitude sensor's bias."""
+    wt = np.nan_to_num(weights, nan=0.0)
+    return wt @ np.nan_to_num(d) / (wt.sum() + (SIGMA["tilt"] / ATTITUDE_PRIOR_RAD) ** 2)
+
+
 def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, np.ndarray]:
     """Raw residual channels (measured - model) on the grid; NaN where a channel has no data. Each sample's
     residual is a continuous function of the parameters, so that the cost is too (and its finite-difference
@@ -128,13 +137,16 @@ def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, 
     e_z = flight.pos_u[:, 2] - pos[:, 2]
     dz = altitude_offset(e_z)
     res = {"x": e_h[:, 0], "y": e_h[:, 1], "z": e_z - dz}
-    res["vz"] = flight.vel_u[:, 2] - out.vel_u[:, 2]
+    res["vz"] = flight.vertical_velocity_logged() - out.vel_u[:, 2]
     res["vz_hp"] = highpass(res["vz"])
     w = out.flying_weights(flight.t)
     res["_yaw"] = w * np.angle(np.exp(1j * (flight.euler[:, 2] - out.euler[:, 2])))
     if np.isfinite(flight.rates_logged_b[:, 2]).all():
         res["r"] = w * (flight.rates_logged_b[:, 2] - out.rates_b[:, 2])
-    res["tilt"] = w * (tilt_envelope(flight.euler) - np.hypot(tilt_envelope(out.euler), tilt_floor(flight)))
+    b = attitude_offset(flight.euler[:, :2] - out.euler[:, :2], w)
+    measured = flight.euler.copy()
+    measured[:, :2] -= b
+    res["tilt"] = w * (tilt_envelope(measured) - np.hypot(tilt_envelope(out.euler), tilt_floor(flight)))
     if flight.lbar is not None:
         for k in range(4):
             res[f"l{k + 1}"] = w * (flight.lbar[:, k] - out.lbar[:, k])
@@ -142,6 +154,7 @@ def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, 
         res = {k: np.full(n, 1e3 * scale_of(k)) for k in res}
     res["_wind_correction"] = c
     res["_altitude_offset"] = dz
+    res["_attitude_offset"] = b
     return res
 
 
