@@ -10,7 +10,8 @@ channel    quantity                                                             
 =========  =====================================================================  =======
 ``x, y``   horizontal container position after the wind reconstruction below      5 m
 ``z``      altitude less a constant offset per drop (below)                       5 m
-``vz``     vertical velocity                                                      0.3 m/s
+``vz``     vertical velocity, the GPS's as logged, interpolated to the grid, not  0.3 m/s
+           its smoothing spline (which attenuates the pulls' response)
 ``vz_hp``  vertical velocity residual less its 20-s moving average (periodic and  0.1 m/s
            fast vertical effects, free of the slow gust drift)
 ``r``      yaw rate as logged, interpolated to the grid, not its smoothing        0.01 rad/s
@@ -18,7 +19,8 @@ channel    quantity                                                             
 ``tilt``   10-s RMS envelope of the tilt angle (phase-free: gust-excited swings    0.01 rad
            cannot be replayed, their size can: in the uncontrolled drops the
            replay's envelope is added in quadrature to the gust swing of
-           :mod:`chute_env.sysid.gust_swing`)
+           :mod:`chute_env.sysid.gust_swing`), the measured attitude less a
+           constant roll and pitch offset per drop (below)
 ``l1..4``  riser lengths against the telemetry (when logged)                      0.03
 =========  =====================================================================  =======
 
@@ -35,6 +37,13 @@ that start error then stands in the whole ``z`` channel, which the fit explained
 with the GPS's vertical noise only, fitted from the truth: k_CDalpha 1.14, 1.26 from the true start; truth 1.25).
 A constant offset per drop is profiled out of ``z`` by ridge regression (prior sigma ``ALTITUDE_PRIOR_M``), as the
 wind correction is out of ``x, y``.
+
+Attitude offset. An attitude sensor's roll and pitch carry a bias constant along a drop (the AHRS's own and the
+IMU's mounting error), which adds to the measured tilt envelope as a constant tilt would; matched by the replay's
+swing, it moved the pitch stiffness (calm campaigns fitted from the truth, 0.005 rad per axis: k_Cm 0.59-0.63 for
+0.6). The mean roll and pitch difference from the replay over the flying samples (ridge, prior sigma
+``ATTITUDE_PRIOR_RAD``) is taken off the measured attitude before its envelope. The replay's initial attitude keeps
+the measured one: from the true initial attitude such a fit moved by 0.001 (seed 9233, k_CDalpha 1.215 for 1.214).
 
 Equation-error residuals (:func:`equation_errors`) use the smoothed measured states and the spline derivatives:
 the yaw channel N_missing = (I_zz + alpha66) (dr/dt - f_r(x)) and the vertical channel, the air's vertical
