@@ -65,6 +65,13 @@ class Flight:
     t: np.ndarray
     pos_u: np.ndarray  # (n, 3) container centroid, m (x, y from the log origin, z MSL)
     vel_u: np.ndarray  # (n, 3) m/s
+    # (n,) the GPS vertical velocity (m/s, up) as logged, linearly interpolated to the grid with the latency as it
+    # stands (shift_gps); the position spline's derivative where the log has no velocity columns: the output-error
+    # vertical-velocity channels' measurement. The velocity's smoothing spline attenuates the descent rate's response
+    # to the riser pulls along with the noise (regression slope 0.88-0.97 on the excited drops of a calm campaign
+    # with the default 0.1 m/s noise) while the replay's velocity is not smoothed, which pulled the drag's alpha
+    # factor down (docs/sysid.md, section 2).
+    vz_logged: np.ndarray
     euler: np.ndarray  # (n, 3) roll, pitch, yaw (rad; yaw unwrapped), of {b} in NED
     rates_b: np.ndarray  # (n, 3) p, q, r (rad/s) from their smoothing splines; NaN columns when the log has no rates
     # (n, 3) the rates as logged, linearly interpolated to the grid on the IMU clock as it stands (shift_imu): the
@@ -98,7 +105,7 @@ class Flight:
 
     def segment(self, i0: int, i1: int, name: str) -> Flight:
         """The grid samples i0..i1-1 as a flight of their own (a replay of it starts at t[i0], on the log clock)."""
-        arrays = ("t", "pos_u", "vel_u", "euler", "rates_b", "rates_logged_b", "yaw_rate_dot")
+        arrays = ("t", "pos_u", "vel_u", "vz_logged", "euler", "rates_b", "rates_logged_b", "yaw_rate_dot")
         out = dataclasses.replace(self, name=name, notes=list(self.notes),
                                   **{a: getattr(self, a)[i0:i1].copy() for a in arrays})
         if self.lbar is not None:
@@ -161,16 +168,6 @@ class Flight:
             return p, np.full_like(p, np.nan)
         return p, np.stack([np.interp(tt, tg, vel[:, j]) for j in range(3)], axis=1)
 
-    def vertical_velocity_logged(self) -> np.ndarray:
-        """(n,) the GPS vertical velocity (m/s, up) as logged, linearly interpolated to the grid (latency removed):
-        the output-error vertical-velocity channels' measurement; the position spline's derivative where the log
-        has no velocity columns. The velocity's smoothing spline attenuates the descent rate's response to the
-        riser pulls along with the noise (regression slope 0.88-0.97 on the excited drops of a calm campaign with
-        the default 0.1 m/s noise) while the replay's velocity is not smoothed, which pulled the drag's alpha
-        factor down (docs/sysid.md, section 2)."""
-        v = self.gps_fixes_on_grid()[1][:, 2]
-        return v if np.isfinite(v).all() else self.vel_u[:, 2]
-
     def shift_gps(self, latency_s: float) -> Flight:
         """Resample position and velocity for a GPS ``latency_s`` behind the IMU clock (stamp = true + latency)."""
         pos_spl, vel_spl = self._gps_splines
@@ -178,6 +175,8 @@ class Flight:
         self.pos_u = np.stack([s(tt) for s in pos_spl], axis=1)
         self.vel_u = np.stack([s(tt) for s in vel_spl], axis=1)
         self.gps_latency_s = latency_s
+        vz = self.gps_fixes_on_grid()[1][:, 2]
+        self.vz_logged = vz if np.isfinite(vz).all() else self.vel_u[:, 2].copy()
         return self
 
     @functools.cached_property
@@ -335,7 +334,7 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
     act = np.isfinite(tr["action"])
     return Flight(
         name=name, path=path, t=grid,
-        pos_u=np.stack([s(grid) for s in pos_spl], axis=1), vel_u=np.stack([s(grid) for s in vel_spl], axis=1),
+        pos_u=np.empty((len(grid), 3)), vel_u=np.empty((len(grid), 3)), vz_logged=np.empty(len(grid)),
         euler=np.empty((len(grid), 3)), rates_b=np.empty((len(grid), 3)), rates_logged_b=np.empty((len(grid), 3)),
         yaw_rate_dot=np.empty(len(grid)),
         lbar=_telemetry(tr, grid, tpath, notes),
@@ -349,7 +348,7 @@ def flight_from_log(log: DropLog, *, name: str) -> Flight:
         imu_offset_s=0.0,
         notes=notes, _imu_splines=(eul_spl, rate_spl), _rates_raw=rates_raw, _gps_splines=(pos_spl, vel_spl),
         _gps_raw=raw, _accel=accel,
-    ).shift_imu(0.0)
+    ).shift_imu(0.0).shift_gps(0.0)
 
 
 def _gps_track(tr: dict, tpath: Path, notes: list[str]):

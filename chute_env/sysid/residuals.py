@@ -146,7 +146,7 @@ def channels(flight: Flight, out: ReplayOutput, basis: np.ndarray) -> dict[str, 
     e_z = flight.pos_u[:, 2] - pos[:, 2]
     dz = altitude_offset(e_z)
     res = {"x": e_h[:, 0], "y": e_h[:, 1], "z": e_z - dz}
-    res["vz"] = flight.vertical_velocity_logged() - out.vel_u[:, 2]
+    res["vz"] = flight.vz_logged - out.vel_u[:, 2]
     res["vz_hp"] = highpass(res["vz"])
     w = out.flying_weights(flight.t)
     res["_yaw"] = w * np.angle(np.exp(1j * (flight.euler[:, 2] - out.euler[:, 2])))
