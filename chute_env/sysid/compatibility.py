@@ -230,7 +230,7 @@ def estimate_imu_offset(flight: Flight, out: ReplayOutput) -> TimeShift:
     it, else the replay ``out``'s. Only drops with riser activity have one."""
     from chute_env.aerodynamics import yaw_asymmetry_coefficient
 
-    eul_spl, rate_spl = flight._imu_splines
+    rate_spl = flight.rate_splines
     if rate_spl is None:
         return TimeShift(0.0, math.inf, 0.0, False, "no body rates")
     if not flight.controlled:

@@ -128,6 +128,11 @@ class Flight:
         self.imu_offset_s = offset_s
         return self
 
+    @property
+    def rate_splines(self) -> list[BSpline] | None:
+        """The body rates' smoothing splines (p, q, r; rad/s against the IMU stamp time); None without rates."""
+        return self._imu_splines[1]
+
     def attitude_rate_consistency(self) -> tuple[np.ndarray, np.ndarray]:
         """(n, 3, 3) W and (n, 3) W omega_measured - d/dt(roll, pitch, yaw) on the grid: the Euler kinematics of
         the IMU's attitude against its rates (:func:`chute_env.frames.euler_rate_matrix`), whose mean mismatch is
