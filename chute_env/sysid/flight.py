@@ -180,8 +180,8 @@ class Flight:
         self.pos_u = np.stack([s(tt) for s in pos_spl], axis=1)
         self.vel_u = np.stack([s(tt) for s in vel_spl], axis=1)
         self.gps_latency_s = latency_s
-        vz = self.gps_fixes_on_grid()[1][:, 2]
-        self.vz_logged = vz if np.isfinite(vz).all() else self.vel_u[:, 2].copy()
+        tg, _, vel = self._gps_raw
+        self.vz_logged = self.vel_u[:, 2].copy() if vel is None else np.interp(tt, tg, vel[:, 2])
         return self
 
     @functools.cached_property
