@@ -87,10 +87,12 @@ def test_loader_names_line_and_column_of_a_velocity_outlier(one_drop, tmp_path):
         load_flight(bad)
 
 
-def test_loader_keeps_a_drop_whose_track_is_smoothed_too_little(tmp_path, monkeypatch):
-    """Session 22's study refused drop 3 of campaign 7917 (yaw bias and breathing at 0.3): the cross-validated
-    spline followed the GPS altitude's 3 m noise and its derivative scattered by 2.4 m/s, one sample 8.0 m/s off
-    the measured vz. Judged against that scatter the drop loads; a 25 m/s spike in it is still refused."""
+def test_loader_keeps_a_drop_whose_track_was_smoothed_too_little(tmp_path, monkeypatch):
+    """Session 22's study refused drop 3 of campaign 7917 (yaw bias and breathing at 0.3): the spline weight, then
+    cross-validated on the log's middle, followed the GPS altitude's 3 m noise and its derivative scattered by 2.4
+    m/s, one sample 8.3 m/s off the measured vz. With the weight chosen over the whole log the derivative scatters
+    by 0.37 m/s (measured) and the drop loads under the fixed 6 m/s limit alone; the limit scaled by the track's
+    own scatter still refuses a 25 m/s spike."""
     from chute_env.effects import EFFECTS
 
     effects = ((EFFECTS["rigging_yaw_bias"], {"cn0": 0.00019982502713361048}),
@@ -98,11 +100,13 @@ def test_loader_keeps_a_drop_whose_track_is_smoothed_too_little(tmp_path, monkey
                                        "phase_rad": -0.1559962043285994}))
     drop = tmp_path / "drop_03"
     write_synthetic_drop(drop, SCENARIO, make_controller("excite"), "excite", 79173, effects=effects)
-    assert load_flight(drop).t.size > 100
-    with monkeypatch.context() as m:  # the fixed 6 m/s alone, as before
+    tr = read_drop_log(drop).trajectory
+    fixes = np.isfinite(tr["x"])
+    z_spline = flight._splines(tr["t"][fixes], tr["z"][fixes][:, None])[0]
+    assert np.std((tr["vz"][fixes] - z_spline.derivative()(tr["t"][fixes]))[4:-4]) < 0.6
+    with monkeypatch.context() as m:  # the fixed 6 m/s alone
         m.setattr("chute_env.sysid.flight.VEL_OUTLIER_SIGMAS", 0.0)
-        with pytest.raises(FlightDataError, match=r"column 'vz': -8.31 m/s disagrees"):
-            load_flight(drop)
+        assert load_flight(drop).t.size > 100
 
     spiked, line = _velocity_spike(drop, tmp_path / "spiked", "vz", 300)
     with pytest.raises(FlightDataError, match=rf"line {line}, column 'vz'.*robust standard deviations"):
@@ -367,8 +371,9 @@ def test_a_replay_that_lands_early_is_carried_on_at_its_touchdown_velocity():
 @pytest.mark.parametrize("offset", [0.12, -0.4, 0.0])
 def test_imu_clock_offset_is_recovered(tmp_path, offset):
     """On each of nine excited drops (seeds 1-9) the IMU clock offset comes back within 0.08 s, applied only where it
-    is more than 3 standard errors from zero, and so on most of them (the larger offset on all but one). The stated
-    error is small: over these 18 estimates the errors' RMS is about 1.5 of it, the largest 2.8. Judged as one
+    is more than 3 standard errors from zero, and so on most of them (the larger offset on all). The stated error
+    holds: over these 18 estimates the errors' RMS is 1.24 of it (1.5 before the drop's systematic floor), the
+    largest 2.9. Judged as one
     campaign, the nine agree, and their mean, within 0.03 s of the truth, aligns every drop; with no offset it is
     not applied anywhere."""
     estimates = []
@@ -384,7 +389,7 @@ def test_imu_clock_offset_is_recovered(tmp_path, offset):
         estimates.append(est)
     applied = sum(e.applied for e in estimates)
     if offset:
-        assert applied >= (8 if offset == -0.4 else 6)  # measured: 8 and 6 of 9
+        assert applied >= (8 if offset == -0.4 else 6)  # measured: 9 and 6 of 9
     pooled, campaign = campaign_imu_offset(estimates)
     assert campaign["drops"] == 9 and campaign["chi2_p"] >= HOMOGENEITY_P
     assert campaign["value_s"] == pytest.approx(offset, abs=0.03)

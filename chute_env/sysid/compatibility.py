@@ -59,6 +59,11 @@ HOMOGENEITY_P = 0.01  # the drops' IMU clock estimates are pooled unless their c
 # means of development seeds 7960-7979 (0.3 of the MIL-spec level) scattered 0.018 s RMS about -0.010 s against a
 # median stated error of 0.011 s; the floor is the quadrature difference.
 SYSTEMATIC_S = 0.015
+# Nor does the jackknife see how far one drop's reference departs from its yaw rate: with the spline weights chosen
+# over the whole log (session 36), the estimates of development seeds 20-39 (excited drops, offsets +0.12 and
+# -0.4 s) erred by 0.030 s RMS, 1.69 times their jackknife errors, the same on both offsets (a drop's own error,
+# not noise); the floor added in quadrature to each drop's brings that ratio to 1.
+DROP_SYSTEMATIC_S = 0.019
 
 
 @dataclass(frozen=True)
@@ -227,7 +232,8 @@ def estimate_imu_offset(flight: Flight, out: ReplayOutput) -> TimeShift:
     The yaw rate answers the riser transitions within a second (Eq. 23: the dynamic-asymmetry moment, damped in
     T_r) and turbulence hardly drives it, so a yaw rate computed on the telemetry clock is a clean reference: from
     the riser telemetry through Eq. 23 (dr/dt = c C_n(l) - r / T_r; the scale c does not matter) when the log has
-    it, else the replay ``out``'s. Only drops with riser activity have one."""
+    it, else the replay ``out``'s. Only drops with riser activity have one. Its error is the jackknife's with
+    ``DROP_SYSTEMATIC_S`` in quadrature."""
     from chute_env.aerodynamics import yaw_asymmetry_coefficient
 
     rate_spl = flight.rate_splines
@@ -246,7 +252,7 @@ def estimate_imu_offset(flight: Flight, out: ReplayOutput) -> TimeShift:
     else:
         r_ref = out.rates_b[:n, 2]
     d, se, corr = lag_estimate(rate_spl[2], highpass(r_ref), flight.t[:n])
-    return judge(d, se, corr)
+    return judge(d, math.hypot(se, DROP_SYSTEMATIC_S), corr)
 
 
 GYRO_AXES = ("p", "q", "r")
@@ -310,8 +316,8 @@ def campaign_imu_offset(estimates: list[TimeShift]) -> tuple[list[TimeShift], di
 
     Pooled are the estimates that pass the correlation half of the rule (their alignment is a yaw-rate match);
     their inverse-variance weighted mean is the campaign's offset, its standard error scaled up by the Birge ratio
-    sqrt(chi^2 / dof) when the spread exceeds the stated errors (the jackknife's are about 1.5 times too small,
-    test_imu_clock_offset_is_recovered) and combined with the reference's systematic error ``SYSTEMATIC_S``,
+    sqrt(chi^2 / dof) when the spread exceeds the stated errors (each drop's includes ``DROP_SYSTEMATIC_S``) and
+    combined with the reference's systematic error ``SYSTEMATIC_S``,
     which more drops do not reduce. The campaign's offset applies when the estimates are homogeneous
     (chi-squared p at least ``HOMOGENEITY_P``: one clock, not several) and the mean passes the module's rule, to
     every drop whose own estimate is not significant and does not contradict it by more than ``Z_APPLY`` combined

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy
-from scipy import integrate, stats
+from scipy import fft, integrate, stats
 from scipy.interpolate import BSpline, make_smoothing_spline
 from scipy.ndimage import uniform_filter1d
 
@@ -205,25 +205,39 @@ def _line(rows: np.ndarray, i: int) -> int:
 
 
 def _splines(t, y) -> list[BSpline]:
-    """One smoothing spline per column of ``y`` (n, m), each column's weight chosen by 5-fold cross validation on
-    a contiguous window of at most 400 samples (the weight depends on the sample density and the noise, both
-    uniform along a log; a full GCV over thousands of samples costs seconds).
+    """One smoothing spline per column of ``y`` (n, m), each column's weight chosen over the whole log by
+    :func:`gcv_weights`. The channels of one sensor share their sample times and are fitted together: scipy's
+    set-up of a smoothing spline depends on the times alone and is most of its cost."""
+    return _fit_columns(t, y, gcv_weights(t, y))
 
-    The channels of one sensor share their sample times and are fitted together: scipy's set-up of a smoothing
-    spline depends on the times alone and is most of its cost.
-    """
-    n, m = y.shape
-    i0 = max(0, (n - 400) // 2)
-    tw, yw = t[i0:i0 + 400], y[i0:i0 + 400]
-    folds = np.arange(len(tw)) % 5
-    lams = np.median(np.diff(tw)) ** 3 * np.logspace(-2, 6, 17)
-    err = np.zeros((len(lams), m))
-    for k in range(1, 4):  # three of the five folds: enough to rank the weights, at 60 % of the cost
-        keep = folds != k
-        fits = _fit_columns(tw[keep], np.tile(yw[keep], (1, len(lams))), np.repeat(lams, m))
-        pred = np.stack([s(tw[~keep]) for s in fits], axis=1).reshape(-1, len(lams), m)
-        err += np.sum((pred - yw[~keep][:, None, :]) ** 2, axis=0)
-    return _fit_columns(t, y, lams[np.argmin(err, axis=0)] / 0.8)  # the weights were chosen on 4/5 of the samples
+
+# The weights searched, in units of the median sample interval cubed (the scale of the spline's penalty on a
+# uniform grid), eight per decade: from nearly interpolating to nearly a straight line over a descent.
+GCV_GRID = np.logspace(-2.0, 8.0, 81)
+
+
+def gcv_weights(t, y) -> np.ndarray:
+    """The smoothing weights ``lam`` (m,) of scipy's ``make_smoothing_spline`` (sum (y - f)^2 + lam int f''^2) that
+    minimize each column's generalized cross validation score over the whole log (Craven & Wahba 1979), computed in
+    the discrete cosine basis (Garcia 2010, Comput. Stat. Data Anal. 54, 1167: DCT-PLS): on samples equally spaced
+    by h the cubic spline's penalty is diagonal in that basis with eigenvalues lam 6 (2 - 2 cos th)^2 /
+    (h^3 (4 + 2 cos th)), th = pi k / n, so the smoother's residual and trace, and so every weight's score, cost one
+    transform and O(n) each. The column's least-squares line is taken off first: it is the spline's own null space,
+    and its end slopes would otherwise leak into the high frequencies. The times are taken as equally spaced at
+    their median interval (a log's jitter and its bridged gaps move the score little).
+
+    The weight used to be chosen by cross validation on 400 samples in the log's middle, which over-smoothed a drop
+    whose swings were all outside them (docs/sysid.md, section 2: attitude error 0.018 rad RMS against 0.001); scipy's
+    own GCV is exact but costs seconds a column on a descent's IMU log."""
+    n = len(t)
+    x = (t - t[0]) / (t[-1] - t[0])
+    detrended = y - np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyfit(x, y, 1)).T
+    power = fft.dct(detrended, type=2, norm="ortho", axis=0) ** 2
+    cos = np.cos(np.pi * np.arange(n) / n)
+    penalty = 6.0 * (2.0 - 2.0 * cos) ** 2 / (4.0 + 2.0 * cos)
+    keep = 1.0 / (1.0 + GCV_GRID[:, None] * penalty[None, :])  # (weights, n): the smoother's eigenvalues
+    score = ((1.0 - keep) ** 2 @ power) / (n - keep.sum(axis=1))[:, None] ** 2
+    return np.median(np.diff(t)) ** 3 * GCV_GRID[np.argmin(score, axis=0)]
 
 
 def _fit_columns(x, y, lam) -> list[BSpline]:
