@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy
-from scipy import fft, integrate, stats
+from scipy import integrate, stats
 from scipy.interpolate import BSpline, make_smoothing_spline
 from scipy.ndimage import uniform_filter1d
 
@@ -37,6 +37,7 @@ from chute_env.frames import euler_rate_matrix, euler_to_quat, r_ub_batch
 from chute_env.mass_properties import compute_mass_properties
 from chute_env.params import ConfigError, SystemParams, validate_model
 from chute_env.sysid.sounding import MIN_LEVELS, smoothed_profile
+from chute_env.sysid.spline_gcv import gcv_weights
 from chute_env.wind import WindProfile
 
 GRID_DT = 0.5  # s, the identification grid
@@ -205,39 +206,12 @@ def _line(rows: np.ndarray, i: int) -> int:
 
 
 def _splines(t, y) -> list[BSpline]:
-    """One smoothing spline per column of ``y`` (n, m), each column's weight chosen over the whole log by
-    :func:`gcv_weights`. The channels of one sensor share their sample times and are fitted together: scipy's
-    set-up of a smoothing spline depends on the times alone and is most of its cost."""
+    """One smoothing spline per column of ``y`` (n, m), each column's weight the minimum of its generalized cross
+    validation score over the whole log (:func:`chute_env.sysid.spline_gcv.gcv_weights`). It used to be chosen by
+    cross validation on 400 samples in the log's middle, which over-smoothed a drop whose swings were all outside
+    them (docs/sysid.md, section 2). The channels of one sensor share their sample times and are fitted together:
+    scipy's set-up of a smoothing spline depends on the times alone and is most of its cost."""
     return _fit_columns(t, y, gcv_weights(t, y))
-
-
-# The weights searched, in units of the median sample interval cubed (the scale of the spline's penalty on a
-# uniform grid), eight per decade: from nearly interpolating to nearly a straight line over a descent.
-GCV_GRID = np.logspace(-2.0, 8.0, 81)
-
-
-def gcv_weights(t, y) -> np.ndarray:
-    """The smoothing weights ``lam`` (m,) of scipy's ``make_smoothing_spline`` (sum (y - f)^2 + lam int f''^2) that
-    minimize each column's generalized cross validation score over the whole log (Craven & Wahba 1979), computed in
-    the discrete cosine basis (Garcia 2010, Comput. Stat. Data Anal. 54, 1167: DCT-PLS): on samples equally spaced
-    by h the cubic spline's penalty is diagonal in that basis with eigenvalues lam 6 (2 - 2 cos th)^2 /
-    (h^3 (4 + 2 cos th)), th = pi k / n, so the smoother's residual and trace, and so every weight's score, cost one
-    transform and O(n) each. The column's least-squares line is taken off first: it is the spline's own null space,
-    and its end slopes would otherwise leak into the high frequencies. The times are taken as equally spaced at
-    their median interval (a log's jitter and its bridged gaps move the score little).
-
-    The weight used to be chosen by cross validation on 400 samples in the log's middle, which over-smoothed a drop
-    whose swings were all outside them (docs/sysid.md, section 2: attitude error 0.018 rad RMS against 0.001); scipy's
-    own GCV is exact but costs seconds a column on a descent's IMU log."""
-    n = len(t)
-    x = (t - t[0]) / (t[-1] - t[0])
-    detrended = y - np.polynomial.polynomial.polyval(x, np.polynomial.polynomial.polyfit(x, y, 1)).T
-    power = fft.dct(detrended, type=2, norm="ortho", axis=0) ** 2
-    cos = np.cos(np.pi * np.arange(n) / n)
-    penalty = 6.0 * (2.0 - 2.0 * cos) ** 2 / (4.0 + 2.0 * cos)
-    keep = 1.0 / (1.0 + GCV_GRID[:, None] * penalty[None, :])  # (weights, n): the smoother's eigenvalues
-    score = ((1.0 - keep) ** 2 @ power) / (n - keep.sum(axis=1))[:, None] ** 2
-    return np.median(np.diff(t)) ** 3 * GCV_GRID[np.argmin(score, axis=0)]
 
 
 def _fit_columns(x, y, lam) -> list[BSpline]:
