@@ -372,7 +372,7 @@ def test_a_replay_that_lands_early_is_carried_on_at_its_touchdown_velocity():
 def test_imu_clock_offset_is_recovered(tmp_path, offset):
     """On each of nine excited drops (seeds 1-9) the IMU clock offset comes back within 0.08 s, applied only where it
     is more than 3 standard errors from zero, and so on most of them (the larger offset on all). The stated error
-    holds: over these 18 estimates the errors' RMS is 1.24 of it (1.5 before the drop's systematic floor), the
+    holds: over these 18 estimates the errors' RMS is 1.25 of it (1.5 before the drop's systematic floor), the
     largest 2.9. Judged as one
     campaign, the nine agree, and their mean, within 0.03 s of the truth, aligns every drop; with no offset it is
     not applied anywhere."""

@@ -60,9 +60,9 @@ HOMOGENEITY_P = 0.01  # the drops' IMU clock estimates are pooled unless their c
 # median stated error of 0.011 s; the floor is the quadrature difference.
 SYSTEMATIC_S = 0.015
 # Nor does the jackknife see how far one drop's reference departs from its yaw rate: with the spline weights chosen
-# over the whole log (session 36), the estimates of development seeds 20-39 (excited drops, offsets +0.12 and
+# over the whole log (sessions 36-37), the estimates of development seeds 20-39 (excited drops, offsets +0.12 and
 # -0.4 s) erred by 0.030 s RMS, 1.69 times their jackknife errors, the same on both offsets (a drop's own error,
-# not noise); the floor added in quadrature to each drop's brings that ratio to 1.
+# not noise); the floor added in quadrature to each drop's brings that ratio to 1 (0.0188 s measured).
 DROP_SYSTEMATIC_S = 0.019
 
 

@@ -6,8 +6,8 @@
    30 s of flight, GPS velocity consistent with the GPS position track (outliers and biases named by file, line and
    column), a dropsonde profile covering the flight;
 2. smooths every channel with a penalized cubic spline (:func:`scipy.interpolate.make_smoothing_spline`) whose
-   smoothing weight is chosen by cross validation; derivatives come from the spline, never from
-   differencing noisy samples.
+   smoothing weight minimizes the generalized cross validation score of the whole log
+   (:mod:`chute_env.sysid.spline_gcv`); derivatives come from the spline, never from differencing noisy samples.
 
 The sensors' clocks are checked later (:mod:`chute_env.sysid.compatibility`): the IMU clock against the
 telemetry, the GPS latency against the IMU; an estimate that passes its significance rule is applied with
