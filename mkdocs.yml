@@ -25,10 +25,12 @@ nav:
   - Training: training.md
   - Rerun: rerun.md
   - System identification: sysid.md
+  - Sysid studies, session by session: sysid-studies.md
   - Real data in: import.md
   - Scale-out: scale-out.md
   - Extending: extending.md
   - Security and errors: security.md
+  - Test times: test-times.md
   - API reference: api.md
 exclude_docs: |
   hooks.py
