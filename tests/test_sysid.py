@@ -373,9 +373,8 @@ def test_imu_clock_offset_is_recovered(tmp_path, offset):
     """On each of nine excited drops (seeds 1-9) the IMU clock offset comes back within 0.08 s, applied only where it
     is more than 3 standard errors from zero, and so on most of them (the larger offset on all). The stated error
     holds: over these 18 estimates the errors' RMS is 1.25 of it (1.5 before the drop's systematic floor), the
-    largest 2.9. Judged as one
-    campaign, the nine agree, and their mean, within 0.03 s of the truth, aligns every drop; with no offset it is
-    not applied anywhere."""
+    largest 2.9. Judged as one campaign, the nine agree, and their mean, within 0.03 s of the truth, aligns every
+    drop; with no offset it is not applied anywhere."""
     estimates = []
     for seed in range(1, 10):
         write_synthetic_drop(tmp_path / f"d{seed}", SCENARIO, make_controller("excite"), "excite", seed,
